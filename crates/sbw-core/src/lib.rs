@@ -13,6 +13,9 @@
 //! | [`discretize`] | exact ZOH (Van Loan block exponential) and Tustin with pre-warp |
 //! | [`filter`] | biquad design by the bilinear transform, realisations, SOS cascades |
 //! | [`reference`] | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
+//! | [`control`] | the three haptic controllers: open loop (9), torque (13), position (25)/(29) |
+//! | [`linalg`] | small dense solves generic over fixed and dynamic sizes |
+//! | [`real`] | the per-sample scalar type (`f32` / `f64`) |
 //! | [`poly`] | small polynomial helpers: Routh–Hurwitz tests, quartic factorisation |
 //!
 //! ## Conventions
@@ -51,6 +54,7 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN, `x <= 0.0` is not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod control;
 pub mod discretize;
 pub mod filter;
 pub mod linalg;
