@@ -1,1 +1,49 @@
-fn main() {}
+//! The `sbw` command-line tool.
+//!
+//! `sbw demo` runs the main job on built-in defaults; `sbw params` shows,
+//! checks and writes parameter files. Errors are printed as one
+//! `error: …` line (exit code 1); usage errors exit with code 2.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cli;
+
+/// Haptic feedback control for steer-by-wire force-feedback wheels
+/// (Chugh et al., ITSC 2018).
+#[derive(Parser)]
+#[command(name = "sbw", version, about, long_about = None)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the demonstration on the built-in defaults.
+    Demo(cli::demo::DemoArgs),
+    /// Show, check or write parameter sets.
+    #[command(subcommand)]
+    Params(cli::params::ParamsCommand),
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let result = match args.command {
+        Command::Demo(a) => cli::demo::run(&a),
+        Command::Params(c) => cli::params::run(&c),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            let mut source = e.source();
+            while let Some(s) = source {
+                eprintln!("  caused by: {s}");
+                source = s.source();
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

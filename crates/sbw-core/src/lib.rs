@@ -66,6 +66,9 @@ pub mod reference;
 pub mod statespace;
 
 pub use real::Real;
+/// The linear-algebra crate of the public API (`SMatrix`, `Complex`), re-exported so
+/// users share one version.
+pub use nalgebra;
 
 /// This crate's version.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Every test of sbw, from a fresh machine: Python venv, golden data, Rust
+# formatting / lints / tests, the embedded build, the Python bindings and
+# their scipy / python-control verification suite.
+#
+#   scripts/test.sh            # everything
+#   SBW_VENV=/path scripts/test.sh   # reuse another venv location
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+root=$(pwd)
+venv=${SBW_VENV:-$root/.venv}
+py="$venv/bin/python"
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "Python venv at $venv"
+if [ ! -x "$py" ]; then
+  python3 -m venv "$venv"
+fi
+"$py" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+
+step "Rust toolchain components"
+for comp in rustfmt clippy; do
+  if ! rustup component list --installed 2>/dev/null | grep -q "^$comp"; then
+    rustup component add "$comp"
+  fi
+done
+
+if [ -f tests/data/gen_golden.py ]; then
+  step "golden data from scipy (tests/data/gen_golden.py)"
+  "$py" tests/data/gen_golden.py
+fi
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (deny warnings)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test --workspace"
+cargo test --workspace
+
+step "docs build (deny warnings)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+
+step "embedded build: sbw-core for thumbv7em-none-eabihf without std"
+target=thumbv7em-none-eabihf
+if ! rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
+  rustup target add "$target" || true
+fi
+if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
+  cargo build -p sbw-core --no-default-features --target "$target"
+else
+  echo "WARNING: target $target could not be installed; proving no_std on the host instead" >&2
+  cargo build -p sbw-core --no-default-features
+fi
+
+if [ -f crates/sbw-py/pyproject.toml ]; then
+  step "Python bindings: pip install ./crates/sbw-py"
+  "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps ./crates/sbw-py
+  step "stubs: mypy.stubtest sbw"
+  allow=()
+  [ -f crates/sbw-py/stubtest-allowlist.txt ] && allow=(--allowlist "$root/crates/sbw-py/stubtest-allowlist.txt")
+  # Run outside the tree so the installed wheel, not a source folder, is imported.
+  (cd "$venv" && "$py" -m mypy.stubtest sbw "${allow[@]}")
+  step "pytest (bindings against scipy / python-control)"
+  "$py" -m pytest -q crates/sbw-py/tests
+fi
+
+step "all tests passed"

@@ -1,0 +1,27 @@
+//! Subcommands of the `sbw` binary, one module each.
+
+pub mod demo;
+pub mod params;
+
+use sbw::core::params::Params;
+
+/// A boxed error for command results.
+pub type Error = Box<dyn std::error::Error + Send + Sync>;
+
+/// Load `--params FILE` or the `--preset NAME` (default `start`).
+pub fn load_params(file: Option<&std::path::Path>, preset: Option<&str>) -> Result<Params, Error> {
+    match (file, preset) {
+        (Some(_), Some(_)) => Err("give either --params or --preset, not both".into()),
+        (Some(path), None) => Ok(Params::load(path)?),
+        (None, name) => {
+            let name = name.unwrap_or("start");
+            Params::preset(name).ok_or_else(|| {
+                format!(
+                    "unknown preset `{name}` (known: {})",
+                    sbw::core::params::PRESETS.join(", ")
+                )
+                .into()
+            })
+        }
+    }
+}
