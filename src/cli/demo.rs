@@ -24,7 +24,7 @@ pub struct DemoArgs {
     #[arg(long)]
     params: Option<PathBuf>,
     /// Simulated time [s].
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     duration: f64,
 }
 

@@ -1,0 +1,75 @@
+//! The `sbw` binary as a user runs it: exit codes and messages.
+
+use std::process::Command;
+
+fn sbw(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sbw"))
+        .args(args)
+        .output()
+        .expect("run sbw");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("sbw-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn demo_runs_on_defaults() {
+    let (code, out, err) = sbw(&["demo", "--duration", "2"]);
+    assert_eq!(code, 0, "stderr: {err}");
+    assert!(out.contains("c_ref = 12.000"), "{out}");
+    assert!(out.contains("peak |M_tb|"), "{out}");
+}
+
+#[test]
+fn params_show_round_trips_through_check() {
+    let (code, text, _) = sbw(&["params", "show"]);
+    assert_eq!(code, 0);
+    let path = temp_file("start.toml", &text);
+    let (code, out, err) = sbw(&["params", "check", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.ends_with(": ok\n"), "{out}");
+}
+
+#[test]
+fn bad_parameter_file_names_file_and_field() {
+    let (_, text, _) = sbw(&["params", "show"]);
+    let path = temp_file("neg.toml", &text.replace("j_mot = 0.0045", "j_mot = -0.0045"));
+    let (code, _, err) = sbw(&["params", "check", path.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("neg.toml") && err.contains("`j_mot` must be > 0"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn unknown_key_and_missing_file_are_errors() {
+    let (_, text, _) = sbw(&["params", "show"]);
+    let path = temp_file("typo.toml", &text.replace("c_arm", "c_armm"));
+    let (code, _, err) = sbw(&["params", "check", path.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("c_armm"), "{err}");
+    let (code, _, err) = sbw(&["params", "check", "/nonexistent/sbw.toml"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("/nonexistent/sbw.toml"), "{err}");
+}
+
+#[test]
+fn bad_arguments_are_usage_errors() {
+    let (code, _, err) = sbw(&["demo", "--preset", "nope"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("unknown preset `nope`"), "{err}");
+    let (code, _, err) = sbw(&["demo", "--duration", "-1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--duration"), "{err}");
+    let (code, _, _) = sbw(&["demo", "--frobnicate"]);
+    assert_eq!(code, 2);
+}
