@@ -14,6 +14,7 @@
 //! | [`filter`] | biquad design by the bilinear transform, realisations, SOS cascades |
 //! | [`reference`] | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
 //! | [`control`] | the three haptic controllers: open loop (9), torque (13), position (25)/(29) |
+//! | [`driver`] | the virtual driver's excitation: step, sine, chirp, multisine, band-limited noise |
 //! | [`linalg`] | small dense solves generic over fixed and dynamic sizes |
 //! | [`real`] | the per-sample scalar type (`f32` / `f64`) |
 //! | [`poly`] | small polynomial helpers: Routh–Hurwitz tests, quartic factorisation |
@@ -56,6 +57,7 @@
 
 pub mod control;
 pub mod discretize;
+pub mod driver;
 pub mod filter;
 pub mod linalg;
 pub mod params;
@@ -65,10 +67,10 @@ pub mod real;
 pub mod reference;
 pub mod statespace;
 
-pub use real::Real;
 /// The linear-algebra crate of the public API (`SMatrix`, `Complex`), re-exported so
 /// users share one version.
 pub use nalgebra;
+pub use real::Real;
 
 /// This crate's version.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
