@@ -43,10 +43,16 @@ fn params_show_round_trips_through_check() {
 #[test]
 fn bad_parameter_file_names_file_and_field() {
     let (_, text, _) = sbw(&["params", "show"]);
-    let path = temp_file("neg.toml", &text.replace("j_mot = 0.0045", "j_mot = -0.0045"));
+    let path = temp_file(
+        "neg.toml",
+        &text.replace("j_mot = 0.0045", "j_mot = -0.0045"),
+    );
     let (code, _, err) = sbw(&["params", "check", path.to_str().unwrap()]);
     assert_eq!(code, 1);
-    assert!(err.contains("neg.toml") && err.contains("`j_mot` must be > 0"), "{err}");
+    assert!(
+        err.contains("neg.toml") && err.contains("`j_mot` must be > 0"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 

@@ -180,10 +180,19 @@ impl fmt::Display for ParamsFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ParamsFileError::Io { path, source } => {
-                write!(f, "{}: cannot access parameter file: {source}", path.display())
+                write!(
+                    f,
+                    "{}: cannot access parameter file: {source}",
+                    path.display()
+                )
             }
             ParamsFileError::Parse { path, message } => {
-                write!(f, "{}: invalid parameter file: {}", path.display(), message.trim_end())
+                write!(
+                    f,
+                    "{}: invalid parameter file: {}",
+                    path.display(),
+                    message.trim_end()
+                )
             }
             ParamsFileError::Invalid { path, error } => write!(f, "{}: {error}", path.display()),
         }
@@ -288,7 +297,12 @@ mod tests {
 
     #[test]
     fn wrong_type_is_a_parse_error() {
-        let text = Params::start().to_toml().replace("ts = 0.001", "ts = \"fast\"");
-        assert!(matches!(Params::from_toml(&text), Err(ParamsFileError::Parse { .. })));
+        let text = Params::start()
+            .to_toml()
+            .replace("ts = 0.001", "ts = \"fast\"");
+        assert!(matches!(
+            Params::from_toml(&text),
+            Err(ParamsFileError::Parse { .. })
+        ));
     }
 }
