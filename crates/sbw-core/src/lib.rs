@@ -17,6 +17,7 @@
 //! | [`driver`] | the virtual driver's excitation: step, sine, chirp, multisine, band-limited noise |
 //! | [`linalg`] | small dense solves generic over fixed and dynamic sizes |
 //! | [`real`] | the per-sample scalar type (`f32` / `f64`) |
+//! | [`sensor`] | encoder and torque-sensor quantisation and noise |
 //! | [`poly`] | small polynomial helpers: Routh–Hurwitz tests, quartic factorisation |
 //!
 //! ## Conventions
@@ -65,6 +66,7 @@ pub mod plant;
 pub mod poly;
 pub mod real;
 pub mod reference;
+pub mod sensor;
 pub mod statespace;
 
 /// The linear-algebra crate of the public API (`SMatrix`, `Complex`), re-exported so
