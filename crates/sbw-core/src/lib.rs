@@ -11,6 +11,7 @@
 //! | [`plant`] | the 2-DOF force-feedback plant (1)–(4) as continuous state space, discrete stepping |
 //! | [`statespace`] | fixed-size and dynamic state-space models |
 //! | [`discretize`] | exact ZOH (Van Loan block exponential) and Tustin with pre-warp |
+//! | [`freqresp`] | frequency responses from state space (complex LU), continuous and discrete |
 //! | [`filter`] | biquad design by the bilinear transform, realisations, SOS cascades |
 //! | [`reference`] | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
 //! | [`control`] | the three haptic controllers: open loop (9), torque (13), position (25)/(29) |
@@ -60,6 +61,7 @@ pub mod control;
 pub mod discretize;
 pub mod driver;
 pub mod filter;
+pub mod freqresp;
 pub mod linalg;
 pub mod params;
 pub mod plant;

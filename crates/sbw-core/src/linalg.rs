@@ -2,20 +2,24 @@
 //! dimensions so the same routine serves fixed-size (`no_std`, stack) and
 //! dynamic (host, Python bindings) matrices.
 
-use nalgebra::{allocator::Allocator, DefaultAllocator, Dim, OMatrix, RealField};
+use nalgebra::{allocator::Allocator, ComplexField, DefaultAllocator, Dim, OMatrix};
+use num_traits::Zero;
 
 /// The matrix was singular to working precision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Singular;
 
-/// Solve `A X = B` in place by Gaussian elimination with partial pivoting:
-/// on return `b` holds `X`, `a` is destroyed. O(n³), no allocation.
+/// Solve `A X = B` in place by Gaussian elimination with partial pivoting
+/// (pivot of largest modulus): on return `b` holds `X`, `a` is destroyed.
+/// O(n³), no allocation. Real or complex (`(jωI − A) X = B` in the
+/// frequency-response code).
 pub fn solve_in_place<T, N, M>(
     a: &mut OMatrix<T, N, N>,
     b: &mut OMatrix<T, N, M>,
 ) -> Result<(), Singular>
 where
-    T: RealField + Copy,
+    T: ComplexField + Copy,
+    T::RealField: Copy,
     N: Dim,
     M: Dim,
     DefaultAllocator: Allocator<N, N> + Allocator<N, M>,
@@ -23,10 +27,10 @@ where
     let n = a.nrows();
     let m = b.ncols();
     let scale = norm1(a);
-    if !(scale > T::zero()) || !scale.is_finite() {
+    if !(scale > T::RealField::zero()) || !scale.is_finite() {
         return Err(Singular);
     }
-    let tiny = scale * T::default_epsilon();
+    let tiny = scale * nalgebra::convert::<f64, T::RealField>(f64::EPSILON);
     for k in 0..n {
         // Pivot: the largest magnitude in column k at or below the diagonal.
         let mut p = k;
@@ -76,16 +80,17 @@ where
 }
 
 /// The induced 1-norm (largest absolute column sum).
-pub fn norm1<T, R, C>(a: &OMatrix<T, R, C>) -> T
+pub fn norm1<T, R, C>(a: &OMatrix<T, R, C>) -> T::RealField
 where
-    T: RealField + Copy,
+    T: ComplexField + Copy,
+    T::RealField: Copy,
     R: Dim,
     C: Dim,
     DefaultAllocator: Allocator<R, C>,
 {
-    let mut best = T::zero();
+    let mut best = T::RealField::zero();
     for j in 0..a.ncols() {
-        let mut s = T::zero();
+        let mut s = T::RealField::zero();
         for i in 0..a.nrows() {
             s += a[(i, j)].abs();
         }
