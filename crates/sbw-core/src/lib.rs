@@ -14,6 +14,7 @@
 //! | [`freqresp`] | frequency responses from state space (complex LU), continuous and discrete |
 //! | [`filter`] | biquad design by the bilinear transform, realisations, SOS cascades |
 //! | [`reference`] | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
+//! | `analysis` (std) | loop transfer functions, margins, bandwidth, stability bounds (SPEC §5) |
 //! | [`control`] | the three haptic controllers: open loop (9), torque (13), position (25)/(29) |
 //! | [`driver`] | the virtual driver's excitation: step, sine, chirp, multisine, band-limited noise |
 //! | [`linalg`] | small dense solves generic over fixed and dynamic sizes |
@@ -57,6 +58,8 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN, `x <= 0.0` is not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+#[cfg(feature = "std")]
+pub mod analysis;
 pub mod control;
 pub mod discretize;
 pub mod driver;
