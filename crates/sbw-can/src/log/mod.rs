@@ -1,0 +1,200 @@
+//! Signal logs: MCAP (Foxglove-readable, JSON-schema channels) and CSV with
+//! the same columns.
+//!
+//! A log is a fixed set of [`Channel`]s, each a topic with named numeric
+//! fields, declared up front. Every record carries the simulation or bus
+//! time. `finish()` must be called and its error checked: the MCAP summary
+//! and index are written there, and a log that is dropped unfinished is
+//! reported as truncated by readers. ([`Log`] does not finish in `Drop`
+//! precisely so that an error cannot be swallowed.)
+//!
+//! ```no_run
+//! use sbw_can::log::{Channel, Log};
+//! let channels = [Channel::new("/measurement", &["theta_mot", "m_tb"])];
+//! let mut log = Log::create("run.mcap", &channels, &[("controller", "torque".into())]).unwrap();
+//! log.write(0.001, 0, &[0.01, 0.12]).unwrap();
+//! log.finish().unwrap();
+//! ```
+
+pub mod csv;
+pub mod mcap;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// One topic with named numeric fields (non-finite values are written as
+/// JSON `null` in MCAP and as `nan`/`inf` in CSV).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Channel {
+    /// Topic name, e.g. `/measurement`.
+    pub topic: &'static str,
+    /// Field names, in the order values are passed to [`Log::write`].
+    pub fields: &'static [&'static str],
+}
+
+impl Channel {
+    /// A channel.
+    #[must_use]
+    pub const fn new(topic: &'static str, fields: &'static [&'static str]) -> Self {
+        Channel { topic, fields }
+    }
+
+    /// The JSON schema of one message: an object with a number per field.
+    #[must_use]
+    pub fn json_schema(&self) -> String {
+        let props: Vec<String> = self
+            .fields
+            .iter()
+            .map(|f| format!("\"{f}\":{{\"type\":[\"number\",\"null\"]}}"))
+            .collect();
+        let required: Vec<String> = self.fields.iter().map(|f| format!("\"{f}\"")).collect();
+        format!(
+            "{{\"type\":\"object\",\"title\":\"{}\",\"properties\":{{{}}},\"required\":[{}]}}",
+            self.topic.trim_start_matches('/'),
+            props.join(","),
+            required.join(",")
+        )
+    }
+}
+
+/// What went wrong writing a log.
+#[derive(Debug)]
+pub enum LogError {
+    /// The file could not be created or written.
+    Io {
+        /// The log file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The MCAP writer reported an error.
+    Mcap {
+        /// The log file.
+        path: PathBuf,
+        /// The writer's message.
+        message: String,
+    },
+    /// The file name has no `.mcap` or `.csv` extension.
+    UnknownFormat(PathBuf),
+    /// `write` was called with a channel index that was not declared.
+    UnknownChannel(usize),
+    /// `write` was called with the wrong number of values for the channel.
+    FieldCount {
+        /// The channel's topic.
+        topic: &'static str,
+        /// Declared fields.
+        expected: usize,
+        /// Values passed.
+        got: usize,
+    },
+    /// Time must be finite, non-negative and non-decreasing.
+    BadTime(f64),
+}
+
+impl fmt::Display for LogError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LogError::Io { path, source } => {
+                write!(f, "{}: cannot write log: {source}", path.display())
+            }
+            LogError::Mcap { path, message } => {
+                write!(f, "{}: MCAP writer: {message}", path.display())
+            }
+            LogError::UnknownFormat(p) => write!(
+                f,
+                "{}: unknown log format (use a .mcap or .csv file name)",
+                p.display()
+            ),
+            LogError::UnknownChannel(i) => write!(f, "log channel {i} was not declared"),
+            LogError::FieldCount {
+                topic,
+                expected,
+                got,
+            } => {
+                write!(f, "log channel {topic}: {got} values for {expected} fields")
+            }
+            LogError::BadTime(t) => write!(
+                f,
+                "log time {t} s is not finite, non-negative and non-decreasing"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for LogError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            LogError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+/// A log in either format, chosen by the file extension.
+pub enum Log {
+    /// MCAP.
+    Mcap(Box<mcap::McapLog>),
+    /// CSV.
+    Csv(csv::CsvLog),
+}
+
+impl Log {
+    /// Create `path` (`.mcap` or `.csv`) with the given channels and
+    /// metadata (stored as an MCAP metadata record named `sbw`, or as `#`
+    /// comment lines at the top of a CSV file).
+    pub fn create(
+        path: impl AsRef<Path>,
+        channels: &[Channel],
+        metadata: &[(&str, String)],
+    ) -> Result<Self, LogError> {
+        let path = path.as_ref();
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("mcap") => Ok(Log::Mcap(Box::new(mcap::McapLog::create(
+                path, channels, metadata,
+            )?))),
+            Some("csv") => Ok(Log::Csv(csv::CsvLog::create(path, channels, metadata)?)),
+            _ => Err(LogError::UnknownFormat(path.to_path_buf())),
+        }
+    }
+
+    /// Record `values` of channel `channel` (its index in the declaration)
+    /// at time `t` seconds.
+    pub fn write(&mut self, t: f64, channel: usize, values: &[f64]) -> Result<(), LogError> {
+        match self {
+            Log::Mcap(l) => l.write(t, channel, values),
+            Log::Csv(l) => l.write(t, channel, values),
+        }
+    }
+
+    /// Flush and close; for MCAP writes the summary and index.
+    pub fn finish(self) -> Result<(), LogError> {
+        match self {
+            Log::Mcap(l) => (*l).finish(),
+            Log::Csv(l) => l.finish(),
+        }
+    }
+}
+
+/// Validate a write against the declared channels and the last time.
+pub(crate) fn check_write(
+    channels: &[Channel],
+    last_t: f64,
+    t: f64,
+    channel: usize,
+    values: &[f64],
+) -> Result<Channel, LogError> {
+    let ch = *channels
+        .get(channel)
+        .ok_or(LogError::UnknownChannel(channel))?;
+    if ch.fields.len() != values.len() {
+        return Err(LogError::FieldCount {
+            topic: ch.topic,
+            expected: ch.fields.len(),
+            got: values.len(),
+        });
+    }
+    if !t.is_finite() || t < 0.0 || t < last_t {
+        return Err(LogError::BadTime(t));
+    }
+    Ok(ch)
+}
