@@ -46,8 +46,16 @@ fn reference_cascades(c: &mut Criterion) {
     let p = Params::start();
     let r = Reference::new(&p.reference).unwrap();
     for (label, f64s, f32s) in [
-        ("g_ref", r.realise::<f64>(p.ts).unwrap().0, r.realise::<f32>(p.ts).unwrap().0),
-        ("g_ref_inv_f", r.realise::<f64>(p.ts).unwrap().1, r.realise::<f32>(p.ts).unwrap().1),
+        (
+            "g_ref",
+            r.realise::<f64>(p.ts).unwrap().0,
+            r.realise::<f32>(p.ts).unwrap().0,
+        ),
+        (
+            "g_ref_inv_f",
+            r.realise::<f64>(p.ts).unwrap().1,
+            r.realise::<f32>(p.ts).unwrap().1,
+        ),
     ] {
         let (mut a, mut b) = (f64s, f32s);
         let xs64 = inputs::<f64>(2);
