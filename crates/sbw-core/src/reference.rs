@@ -26,6 +26,12 @@
 //! ω_f (SPEC §4: F is exact at its corner), the reference's own factors use
 //! `K = 2/T_s` (their frequency warping at 1 kHz is ≤ 3e-5 relative).
 //!
+//! The price of pre-warping F: its low-frequency axis is compressed by
+//! `K_f T_s/2 = (ω_f T_s/2)/tan(ω_f T_s/2)` (0.9967 at 200 rad/s, 1 kHz),
+//! so F's small phase lag in the 1–5 Hz band is 0.33 % short, which puts
+//! the discrete `G_ref⁻¹F` about 1e-3 (relative) from the continuous one at
+//! 5 Hz; `G_ref` itself stays within 2e-4.
+//!
 //! ## Realisation: why state-variable sections
 //!
 //! At 1 kHz the yaw poles sit at `|z − 1| ≈ ωT ≈ 0.0075`. In a direct-form
