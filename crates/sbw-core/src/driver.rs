@@ -30,37 +30,37 @@ pub const MAX_TONES: usize = 64;
 pub enum Excitation {
     /// `amplitude` from `t0` on.
     Step {
-        /// Step height [rad].
+        /// Step height \[rad\].
         amplitude: f64,
-        /// Step time [s].
+        /// Step time \[s\].
         t0: f64,
     },
     /// `amplitude · sin(2π hz t)`.
     Sine {
-        /// Amplitude [rad].
+        /// Amplitude \[rad\].
         amplitude: f64,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         hz: f64,
     },
     /// Logarithmic chirp from `f0` to `f1` over `duration`, then holding `f1`.
     Chirp {
-        /// Amplitude [rad].
+        /// Amplitude \[rad\].
         amplitude: f64,
-        /// Start frequency [Hz].
+        /// Start frequency \[Hz\].
         f0: f64,
-        /// End frequency [Hz].
+        /// End frequency \[Hz\].
         f1: f64,
-        /// Sweep time [s].
+        /// Sweep time \[s\].
         duration: f64,
     },
     /// `tones` sines log-spaced in `[f0, f1]`, random (seeded) phases,
     /// equal amplitudes scaled so the RMS value is `rms`.
     Multisine {
-        /// RMS value [rad].
+        /// RMS value \[rad\].
         rms: f64,
-        /// Lowest frequency [Hz].
+        /// Lowest frequency \[Hz\].
         f0: f64,
-        /// Highest frequency [Hz].
+        /// Highest frequency \[Hz\].
         f1: f64,
         /// Number of components (1..=[`MAX_TONES`]).
         tones: usize,
@@ -70,9 +70,9 @@ pub enum Excitation {
     /// of the filter, so the rate is the filter's velocity state), scaled so
     /// the stationary RMS is exactly `rms` (discrete Lyapunov equation).
     Noise {
-        /// Stationary RMS value [rad].
+        /// Stationary RMS value \[rad\].
         rms: f64,
-        /// Low-pass corner [Hz].
+        /// Low-pass corner \[Hz\].
         cutoff_hz: f64,
     },
 }
@@ -266,7 +266,7 @@ impl Driver {
         })
     }
 
-    /// `(θ_s,req, ω_s,req)` at time `t` [s]. Call once per driver step `dt`
+    /// `(θ_s,req, ω_s,req)` at time `t` \[s\]. Call once per driver step `dt`
     /// with increasing `t`: the noise generator advances one step per call.
     pub fn sample(&mut self, t: f64) -> (f64, f64) {
         match self.excitation {

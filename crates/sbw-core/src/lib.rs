@@ -13,7 +13,7 @@
 //! | [`discretize`] | exact ZOH (Van Loan block exponential) and Tustin with pre-warp |
 //! | [`freqresp`] | frequency responses from state space (complex LU), continuous and discrete |
 //! | [`filter`] | biquad design by the bilinear transform, realisations, SOS cascades |
-//! | [`reference`] | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
+//! | [`reference`](mod@crate::reference) | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
 //! | `analysis` (std) | loop transfer functions, margins, bandwidth, stability bounds (SPEC §5) |
 //! | [`control`] | the three haptic controllers: open loop (9), torque (13), position (25)/(29) |
 //! | [`driver`] | the virtual driver's excitation: step, sine, chirp, multisine, band-limited noise |

@@ -37,17 +37,17 @@ use crate::Real;
 /// Output indices, shared by every configuration (`M_ARM` only in
 /// `Impedance`).
 pub mod out {
-    /// Torsion-bar torque M_tb [Nm].
+    /// Torsion-bar torque M_tb \[Nm\].
     pub const M_TB: usize = 0;
-    /// Motor angle θ_mot [rad].
+    /// Motor angle θ_mot \[rad\].
     pub const THETA_MOT: usize = 1;
-    /// Motor rate ω_mot [rad/s].
+    /// Motor rate ω_mot \[rad/s\].
     pub const OMEGA_MOT: usize = 2;
-    /// Wheel angle θ_s [rad].
+    /// Wheel angle θ_s \[rad\].
     pub const THETA_S: usize = 3;
-    /// Wheel rate ω_s [rad/s].
+    /// Wheel rate ω_s \[rad/s\].
     pub const OMEGA_S: usize = 4;
-    /// Arm torque M_arm [Nm] (eq. 4; `Impedance` only).
+    /// Arm torque M_arm \[Nm\] (eq. 4; `Impedance` only).
     pub const M_ARM: usize = 5;
 }
 

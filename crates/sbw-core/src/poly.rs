@@ -15,7 +15,7 @@ pub struct Quadratic {
 }
 
 impl Quadratic {
-    /// Natural frequency `√c0` [rad/s] (0 for a root at the origin).
+    /// Natural frequency `√c0` \[rad/s\] (0 for a root at the origin).
     #[must_use]
     pub fn natural_frequency(&self) -> f64 {
         libm::sqrt(self.c0.max(0.0))

@@ -122,7 +122,7 @@ pub struct Reference {
     pub yaw: Quadratic,
     /// Higher-frequency denominator factor (pinion).
     pub pinion: Quadratic,
-    /// Filter natural frequency ω_f [rad/s].
+    /// Filter natural frequency ω_f \[rad/s\].
     pub omega_f: f64,
     /// Filter damping D_f.
     pub d_f: f64,

@@ -28,13 +28,13 @@ pub fn quantise(x: f64, step: f64) -> f64 {
 /// Encoder and torque-sensor models.
 #[derive(Clone, Copy, Debug)]
 pub struct Sensors {
-    /// Motor-angle resolution [rad] (rig: 0.009°); 0 = ideal.
+    /// Motor-angle resolution \[rad\] (rig: 0.009°); 0 = ideal.
     pub angle_step: f64,
-    /// Torsion-bar torque resolution [Nm] (rig: 0.01 Nm); 0 = ideal.
+    /// Torsion-bar torque resolution \[Nm\] (rig: 0.01 Nm); 0 = ideal.
     pub torque_step: f64,
-    /// Standard deviation of the angle noise [rad].
+    /// Standard deviation of the angle noise \[rad\].
     pub angle_noise: f64,
-    /// Standard deviation of the torque noise [Nm].
+    /// Standard deviation of the torque noise \[Nm\].
     pub torque_noise: f64,
     rng: SplitMix64,
 }

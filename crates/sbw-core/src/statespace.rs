@@ -34,7 +34,7 @@ pub struct DiscreteStateSpace<T: Real, const N: usize, const M: usize, const P: 
     pub c: SMatrix<T, P, N>,
     /// Feed-through matrix.
     pub d: SMatrix<T, P, M>,
-    /// Sample time [s].
+    /// Sample time \[s\].
     pub dt: f64,
 }
 

@@ -171,7 +171,7 @@ impl BiquadCoeffs {
         )
     }
 
-    /// Frequency response at `z = e^{jθ}`, `θ = ω T` [rad/sample].
+    /// Frequency response at `z = e^{jθ}`, `θ = ω T` \[rad/sample\].
     #[must_use]
     pub fn response(&self, theta: f64) -> Complex<f64> {
         let z1 = Complex::new(libm::cos(theta), -libm::sin(theta)); // z⁻¹

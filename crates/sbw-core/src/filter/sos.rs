@@ -20,7 +20,7 @@ pub struct SosDesign<const K: usize> {
 }
 
 impl<const K: usize> SosDesign<K> {
-    /// Frequency response at `θ = ω T` [rad/sample].
+    /// Frequency response at `θ = ω T` \[rad/sample\].
     #[must_use]
     pub fn response(&self, theta: f64) -> Complex<f64> {
         self.sections

@@ -29,15 +29,15 @@ pub mod file;
 pub struct PlantParams {
     /// Steering-wheel inertia J_s [kg m²], > 0.
     pub j_s: f64,
-    /// Steering viscous damping b_s [Nms/rad], ≥ 0.
+    /// Steering viscous damping b_s \[Nms/rad\], ≥ 0.
     pub b_s: f64,
-    /// Torsion-bar stiffness c_tb [Nm/rad], > 0.
+    /// Torsion-bar stiffness c_tb \[Nm/rad\], > 0.
     pub c_tb: f64,
-    /// Torsion-bar damping k_tb [Nms/rad], ≥ 0.
+    /// Torsion-bar damping k_tb \[Nms/rad\], ≥ 0.
     pub k_tb: f64,
     /// Feedback-motor inertia J_mot [kg m²], > 0.
     pub j_mot: f64,
-    /// Feedback-motor viscous damping b_mot [Nms/rad], ≥ 0.
+    /// Feedback-motor viscous damping b_mot \[Nms/rad\], ≥ 0.
     pub b_mot: f64,
 }
 
@@ -46,9 +46,9 @@ pub struct PlantParams {
 pub struct ArmParams {
     /// Arm inertia J_arm [kg m²] rigidly on the wheel (max co-contraction), ≥ 0.
     pub j_arm: f64,
-    /// Muscle stiffness c_arm [Nm/rad], ≥ 0.
+    /// Muscle stiffness c_arm \[Nm/rad\], ≥ 0.
     pub c_arm: f64,
-    /// Muscle damping k_arm [Nms/rad], ≥ 0.
+    /// Muscle damping k_arm \[Nms/rad\], ≥ 0.
     pub k_arm: f64,
 }
 
@@ -64,7 +64,7 @@ pub struct ReferenceParams {
     pub num: [f64; 3],
     /// Denominator `[a4, a3, a2, a1, a0]`, highest power first; `a4 > 0`.
     pub den: [f64; 5],
-    /// Filter natural frequency ω_f [rad/s] (default 200, T_f = 5 ms), > 0.
+    /// Filter natural frequency ω_f \[rad/s\] (default 200, T_f = 5 ms), > 0.
     pub omega_f: f64,
     /// Filter damping ratio D_f (default 1, critical), > 0.
     pub d_f: f64,
@@ -73,9 +73,9 @@ pub struct ReferenceParams {
 /// Torque-controller gains of `G_Fb,M = K_p,M + K_i,M / s` (13).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TorqueGains {
-    /// K_p,M [-], ≥ 0.
+    /// K_p,M \[-\], ≥ 0.
     pub kp: f64,
-    /// K_i,M [1/s], ≥ 0.
+    /// K_i,M \[1/s\], ≥ 0.
     pub ki: f64,
 }
 
@@ -83,13 +83,13 @@ pub struct TorqueGains {
 /// `M_mot = (K_p + K_i/s + F(s)(K_d s + K_d2 s²)) (θ_mot − θ_mot,ref)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionGains {
-    /// K_p,θ [Nm/rad], ≥ 0.
+    /// K_p,θ \[Nm/rad\], ≥ 0.
     pub kp: f64,
-    /// K_d,θ [Nms/rad], ≥ 0.
+    /// K_d,θ \[Nms/rad\], ≥ 0.
     pub kd: f64,
     /// K_i,θ [Nm/(rad s)], ≥ 0.
     pub ki: f64,
-    /// K_d2,θ [Nms²/rad], ≥ 0.
+    /// K_d2,θ \[Nms²/rad\], ≥ 0.
     pub kd2: f64,
 }
 
@@ -113,7 +113,7 @@ pub struct Params {
     pub reference: ReferenceParams,
     /// Controller gains.
     pub gains: Gains,
-    /// Controller period T_s [s], > 0 (default 1 ms).
+    /// Controller period T_s \[s\], > 0 (default 1 ms).
     pub ts: f64,
 }
 

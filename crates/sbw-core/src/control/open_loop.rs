@@ -1,0 +1,223 @@
+//! Open loop, Fig. 3(a): the reference inverse as the higher-level control
+//! and no feedback,
+//!
+//! ```text
+//! M_mot = M_tb,ref = G_ref⁻¹F θ_mot                                      (9)
+//! ```
+//!
+//! Sign: a positive motor angle gives a positive command, which by (2)
+//! (`J_mot θ̈_mot + b_mot θ̇_mot = M_tb − M_mot`) pushes the motor back — the
+//! reference acts as a virtual spring of static stiffness `c_ref`, and the
+//! loop `L_O = −G_ref⁻¹F · θ_mot/M_mot` (12) is a negative-feedback loop
+//! because `θ_mot/M_mot < 0` at low frequency.
+//!
+//! `G_ref⁻¹F` is the reference module's two-section state-variable cascade
+//! ([`crate::reference`]), robust in `f32` for its 1–3 Hz poles at 1 kHz.
+//! The open loop has no integrator, so a bumpless switch into it uses the
+//! decaying [`TransferOffset`].
+//!
+//! ```
+//! use sbw_core::control::{Controller, Limits, Measurement, OpenLoop};
+//! use sbw_core::params::Params;
+//!
+//! let p = Params::start();
+//! let mut c = OpenLoop::<f32>::try_new(&p, &Limits::default()).unwrap();
+//! let m = Measurement::new(0.1, 0.0); // motor held at 0.1 rad
+//! let mut u = 0.0;
+//! for _ in 0..10_000 {
+//!     u = c.step(&m);
+//! }
+//! // M_mot → c_ref θ_mot = 12 Nm/rad · 0.1 rad, resisting the motion.
+//! assert!((u - 1.2).abs() < 1e-4, "{u}");
+//! ```
+
+use super::actuator::{Actuator, Limits};
+use super::measurement::{Measurement, Plausibility, Signals};
+use super::transfer::TransferOffset;
+use super::{ControlError, Controller};
+use crate::params::Params;
+use crate::reference::{Reference, ReferenceFilter};
+use crate::Real;
+
+/// The open-loop haptic controller (9) (module docs).
+#[derive(Clone, Copy, Debug)]
+pub struct OpenLoop<T: Real> {
+    g_inv_f: ReferenceFilter<T>,
+    act: Actuator<T>,
+    check: Plausibility<T>,
+    offset: TransferOffset<T>,
+    m_ref: T,
+    error: T,
+    /// The filter has seen every sample through the previous period while
+    /// inactive ([`Controller::track`]).
+    tracked: bool,
+}
+
+impl<T: Real> OpenLoop<T> {
+    /// Validate `p` and `l` and compute the coefficients (f64 design,
+    /// rounded once to `T`).
+    pub fn try_new(p: &Params, l: &Limits) -> Result<Self, ControlError> {
+        p.validate()?;
+        let act = Actuator::new(l, p.ts)?;
+        let (_, g_inv_f) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
+        Ok(OpenLoop {
+            g_inv_f,
+            act,
+            check: Plausibility::new(l),
+            offset: TransferOffset::new(l.transfer_tau, p.ts),
+            m_ref: T::zero(),
+            error: T::zero(),
+            tracked: false,
+        })
+    }
+}
+
+impl<T: Real> Controller<T> for OpenLoop<T> {
+    #[inline]
+    fn step(&mut self, m: &Measurement<T>) -> T {
+        if self.act.fault().is_some() {
+            return self.act.ramp();
+        }
+        if let Err(f) = self.check.check(m) {
+            // The bad sample never reaches the filter.
+            return self.act.trip(f);
+        }
+        self.tracked = false;
+        // (9): θ_mot > 0 → M_tb,ref > 0 → M_mot > 0 resists by (2).
+        self.m_ref = self.g_inv_f.process(m.theta_mot);
+        self.error = self.m_ref - m.m_tb;
+        let u = self.act.apply(self.m_ref + self.offset.value());
+        self.offset.advance();
+        u
+    }
+
+    fn reset(&mut self) {
+        self.g_inv_f.reset();
+        self.act.reset();
+        self.offset.reset();
+        self.m_ref = T::zero();
+        self.error = T::zero();
+        self.tracked = false;
+    }
+
+    fn track(&mut self, m: &Measurement<T>) {
+        if self.act.fault().is_some() || self.check.check(m).is_err() {
+            self.tracked = false;
+            return;
+        }
+        self.m_ref = self.g_inv_f.process(m.theta_mot);
+        self.error = self.m_ref - m.m_tb;
+        self.tracked = true;
+    }
+
+    fn signals(&self) -> Signals<T> {
+        let z = T::zero();
+        self.act
+            .signals(self.m_ref, self.error, z, z, self.offset.value())
+    }
+
+    fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
+        self.act.preset(m_mot);
+        if self.act.fault().is_some() {
+            return;
+        }
+        if let Err(f) = self.check.check(m) {
+            // The next step() ramps from the handed-over command.
+            self.act.latch(f);
+            return;
+        }
+        if !self.tracked {
+            // Not tracked: start from the steady state of the current angle.
+            self.g_inv_f.settle(m.theta_mot);
+        }
+        // What the next step(m) will compute, on a copy (the real filter
+        // takes this sample in that step).
+        self.m_ref = {
+            let mut f = self.g_inv_f;
+            f.process(m.theta_mot)
+        };
+        self.error = self.m_ref - m.m_tb;
+        // No integrator: the whole difference goes into the decaying offset.
+        self.offset.set(self.act.command() - self.m_ref);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{FaultReason, Signal};
+
+    #[test]
+    fn theta_held_gives_c_ref_theta_with_the_resisting_sign() {
+        let p = Params::start();
+        let c_ref = p.reference.c_ref();
+        for theta in [0.1, -0.25] {
+            let mut c = OpenLoop::<f64>::try_new(&p, &Limits::default()).unwrap();
+            let m = Measurement::new(theta, 0.3);
+            let mut u = 0.0;
+            for _ in 0..10_000 {
+                u = c.step(&m);
+            }
+            // M_mot → c_ref θ_mot, same sign as θ_mot: it pushes the motor back (2).
+            assert!((u - c_ref * theta).abs() < 1e-9, "{u}");
+            let s = c.signals();
+            assert_eq!(s.reference, u);
+            assert!((s.error - (u - 0.3)).abs() < 1e-12);
+            assert!(!s.saturated && s.fault.is_none());
+        }
+    }
+
+    #[test]
+    fn prepare_switch_continues_the_handed_over_command() {
+        let p = Params::start();
+        for tracked in [false, true] {
+            let mut c = OpenLoop::<f64>::try_new(&p, &Limits::default()).unwrap();
+            let meas = |k: usize| Measurement::new(0.2 * libm::sin(k as f64 * 2e-3), 1.0);
+            for k in 0..500 {
+                if tracked {
+                    c.track(&meas(k));
+                }
+            }
+            let m = meas(500);
+            c.prepare_switch(&m, 1.7);
+            assert_eq!(c.step(&m), 1.7, "tracked {tracked}");
+            // The offset decays (τ = 50 ms): after 1 s the law is on its own.
+            for k in 501..1500 {
+                c.step(&meas(k));
+            }
+            assert!(c.signals().offset.abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_bad_sample_at_the_switch_ramps_from_the_handed_over_command() {
+        let p = Params::start();
+        let mut c = OpenLoop::<f32>::try_new(&p, &Limits::default()).unwrap();
+        c.prepare_switch(&Measurement::new(f32::NAN, 0.0), 2.0);
+        let f = c.signals().fault.unwrap();
+        assert_eq!(
+            (f.signal, f.reason),
+            (Signal::ThetaMot, FaultReason::NonFinite)
+        );
+        let u = c.step(&Measurement::new(0.0, 0.0));
+        assert!((u - 1.9).abs() < 1e-6, "{u}"); // one 0.1 Nm ramp step from 2 Nm
+    }
+
+    #[test]
+    fn bad_parameters_and_limits_are_rejected() {
+        let mut p = Params::start();
+        p.plant.j_mot = 0.0;
+        let e = OpenLoop::<f64>::try_new(&p, &Limits::default()).unwrap_err();
+        assert_eq!(
+            e,
+            ControlError::Param(crate::params::ParamError::NotPositive { field: "j_mot" })
+        );
+        assert_eq!(e.to_string(), "parameter `j_mot` must be > 0");
+        let l = Limits {
+            m_max: f64::NAN,
+            ..Limits::default()
+        };
+        let e = OpenLoop::<f64>::try_new(&Params::start(), &l).unwrap_err();
+        assert_eq!(e, ControlError::BadLimit { field: "m_max" });
+    }
+}
