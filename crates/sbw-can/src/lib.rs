@@ -1,12 +1,57 @@
 //! # sbw-can
 //!
-//! The std runtime of sbw: signal logging ([`log`]: MCAP and CSV) and, in
-//! progress, the CAN transport, the SENSO-Wheel and ODrive codecs, the
-//! E2E-protected torque sensor and the 1 kHz Linux runtime.
+//! The CAN side of sbw: how the haptic controller talks to the feedback
+//! motor and the torque sensor (SPEC §8).
+//!
+//! | module | concept | needs std |
+//! |---|---|---|
+//! | [`frame`] | [`CanFrame`], a `Copy` classic CAN frame implementing [`embedded_can::Frame`] | no |
+//! | [`codec`] | SENSO-Wheel, ODrive CANSimple and torque-sensor frames ⇄ SI values | no |
+//! | [`e2e`] | AUTOSAR E2E Profile 11: CRC-8 SAE J1850, alive counter, receiver classification | no |
+//! | `bus` | the `CanBus` trait, SocketCAN, a deterministic virtual bus with faults | yes |
+//! | `clock` | monotonic and simulated time for the bus and the runtime | yes |
+//! | `log` | MCAP and CSV signal logs | yes |
+//!
+//! The codecs and E2E allocate nothing and build without std
+//! (`--no-default-features`, e.g. for `thumbv7em-none-eabihf`), so the same
+//! code runs in a sensor's or a drive's firmware and on the Linux host.
+//! Features: `std` (default) adds the transport, clock and logging;
+//! `socketcan` (default, Linux) the SocketCAN bus; `vcan_tests` the tests
+//! that need a `vcan0` interface (`scripts/vcan.sh`).
+//!
+//! [`embedded_can`] is re-exported, as socketcan-rs does, so users name the
+//! same `Frame`, `Id` and `StandardId` this crate implements.
+//!
+//! ```
+//! use sbw_can::codec::sensowheel::{Command, Feedback};
+//! use sbw_can::embedded_can::Frame as _;
+//!
+//! let frame = Command { torque: 0.75, ..Command::ZERO }.encode().unwrap();
+//! assert_eq!(frame.raw_id(), 0x201);
+//! assert!(Feedback::decode_frame(&frame).is_err()); // not a feedback frame
+//! ```
+#![cfg_attr(not(feature = "std"), no_std)]
+// `!(x > 0.0)` is deliberate where used: it is true for NaN, `x <= 0.0` is not.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub use embedded_can;
+pub use embedded_can::{ExtendedId, Frame as EmbeddedFrame, Id, StandardId};
+
+pub mod codec;
+pub mod e2e;
+pub mod frame;
+
+#[cfg(feature = "std")]
+pub mod bus;
+#[cfg(feature = "std")]
+pub mod clock;
+#[cfg(feature = "std")]
 pub mod log;
 
-/// The version of the sbw-core this runtime was built against.
+pub use codec::{DecodeError, EncodeError};
+pub use frame::CanFrame;
+
+/// The version of the sbw-core this crate was built against.
 #[must_use]
 pub fn core_version() -> &'static str {
     sbw_core::VERSION

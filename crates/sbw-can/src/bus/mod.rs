@@ -1,0 +1,378 @@
+//! The CAN transport: one trait, two buses.
+//!
+//! | type | what |
+//! |---|---|
+//! | [`CanBus`] | send, receive with timeout, non-blocking receive, acceptance filters |
+//! | [`BusError`] | timeouts, error frames (bus-off, error-passive, controller problems, ...) and I/O, as one small `Copy` enum |
+//! | [`Filter`] | an acceptance filter with SocketCAN's `id`/`mask` semantics |
+//! | [`VirtualBus`] | in-process, deterministic, simulated time, injectable faults |
+//! | `SocketCanBus` | Linux SocketCAN (`socketcan` feature) |
+//!
+//! Error frames are not frames to the caller: a receive that meets one
+//! returns it as `Err` ([`BusError::from_error_frame`]), the way
+//! socketcan-rs's `embedded_can` implementation does, so a driver cannot
+//! mistake a bus-off report for data.
+//!
+//! ```
+//! use std::time::Duration;
+//! use sbw_can::bus::{CanBus, VirtualBus};
+//! use sbw_can::clock::SimClock;
+//! use sbw_can::CanFrame;
+//!
+//! let bus = VirtualBus::new(SimClock::new(), 7);
+//! let mut host = bus.add_node("host");
+//! let mut wheel = bus.add_node("wheel");
+//! host.send(&CanFrame::standard(0x201, &[1, 2]).unwrap()).unwrap();
+//! assert_eq!(wheel.try_receive().unwrap().unwrap().raw_id(), 0x201);
+//! assert_eq!(host.try_receive().unwrap(), None); // no echo of its own frames
+//! assert!(wheel.receive(Duration::from_millis(1)).unwrap_err().is_timeout());
+//! ```
+
+use std::fmt;
+use std::time::Duration;
+
+use embedded_can::Frame;
+
+use crate::CanFrame;
+
+mod error_frame;
+#[cfg(all(feature = "socketcan", target_os = "linux"))]
+pub mod socketcan;
+pub mod virtual_bus;
+
+#[cfg(all(feature = "socketcan", target_os = "linux"))]
+pub use socketcan::SocketCanBus;
+pub use virtual_bus::{Faults, NodeIndex, NodeStats, VirtualBus, VirtualNode};
+
+/// A CAN bus as the loop sees it: one node's view.
+///
+/// Object safe, so the runtime can choose the bus at start-up
+/// (`Box<dyn CanBus>`); implemented for `&mut B` and `Box<B>` too.
+pub trait CanBus {
+    /// Queue a frame for transmission. Never blocks: a full transmit queue
+    /// is [`BusError::TxQueueFull`] (retry next cycle rather than stall a
+    /// 1 kHz loop).
+    fn send(&mut self, frame: &CanFrame) -> Result<(), BusError>;
+
+    /// The next accepted frame, waiting at most `timeout`
+    /// ([`BusError::Timeout`] if none came).
+    fn receive(&mut self, timeout: Duration) -> Result<CanFrame, BusError>;
+
+    /// The next accepted frame if one is already there, without waiting.
+    fn try_receive(&mut self) -> Result<Option<CanFrame>, BusError>;
+
+    /// Replace the acceptance filters: a frame is received if it matches
+    /// any of them. An empty list receives nothing; the default (and
+    /// `&[Filter::ACCEPT_ALL]`) receives everything. Error reports are
+    /// delivered regardless.
+    fn set_filters(&mut self, filters: &[Filter]) -> Result<(), BusError>;
+
+    /// Send any [`embedded_can::Frame`] (converted to [`CanFrame`]).
+    fn send_frame<F: Frame>(&mut self, frame: &F) -> Result<(), BusError>
+    where
+        Self: Sized,
+    {
+        self.send(&CanFrame::from_frame(frame))
+    }
+}
+
+impl<B: CanBus + ?Sized> CanBus for &mut B {
+    fn send(&mut self, frame: &CanFrame) -> Result<(), BusError> {
+        (**self).send(frame)
+    }
+    fn receive(&mut self, timeout: Duration) -> Result<CanFrame, BusError> {
+        (**self).receive(timeout)
+    }
+    fn try_receive(&mut self) -> Result<Option<CanFrame>, BusError> {
+        (**self).try_receive()
+    }
+    fn set_filters(&mut self, filters: &[Filter]) -> Result<(), BusError> {
+        (**self).set_filters(filters)
+    }
+}
+
+impl<B: CanBus + ?Sized> CanBus for Box<B> {
+    fn send(&mut self, frame: &CanFrame) -> Result<(), BusError> {
+        (**self).send(frame)
+    }
+    fn receive(&mut self, timeout: Duration) -> Result<CanFrame, BusError> {
+        (**self).receive(timeout)
+    }
+    fn try_receive(&mut self) -> Result<Option<CanFrame>, BusError> {
+        (**self).try_receive()
+    }
+    fn set_filters(&mut self, filters: &[Filter]) -> Result<(), BusError> {
+        (**self).set_filters(filters)
+    }
+}
+
+/// Which identifier formats a [`Filter`] accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum IdKind {
+    /// 11-bit identifiers only.
+    Standard,
+    /// 29-bit identifiers only.
+    Extended,
+    /// Both (the mask then applies to the raw number of either).
+    Any,
+}
+
+/// An acceptance filter: a frame matches when `frame_id & mask == id & mask`
+/// and its id format is accepted. Remote and data frames alike.
+///
+/// The semantics are SocketCAN's `struct can_filter` (with the EFF flag in
+/// the mask for `Standard`/`Extended`), so the virtual bus filters exactly
+/// as the kernel would.
+///
+/// ```
+/// use sbw_can::bus::Filter;
+/// use sbw_can::CanFrame;
+///
+/// // SENSO-Wheel answers: 0x210 and 0x211, one filter.
+/// let f = Filter::standard(0x210, 0x7FE);
+/// assert!(f.matches(&CanFrame::standard(0x211, &[]).unwrap()));
+/// assert!(!f.matches(&CanFrame::standard(0x201, &[]).unwrap()));
+/// assert!(!f.matches(&CanFrame::extended(0x211, &[]).unwrap()));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Filter {
+    /// The identifier bits to compare.
+    pub id: u32,
+    /// Which bits of the identifier must equal `id`'s.
+    pub mask: u32,
+    /// Which formats are accepted.
+    pub kind: IdKind,
+}
+
+impl Filter {
+    /// Accepts every frame.
+    pub const ACCEPT_ALL: Filter = Filter {
+        id: 0,
+        mask: 0,
+        kind: IdKind::Any,
+    };
+
+    /// 11-bit ids with `id & mask` bits equal.
+    #[must_use]
+    pub const fn standard(id: u16, mask: u16) -> Self {
+        Filter {
+            id: id as u32 & 0x7FF,
+            mask: mask as u32 & 0x7FF,
+            kind: IdKind::Standard,
+        }
+    }
+
+    /// Exactly one 11-bit id.
+    #[must_use]
+    pub const fn exact(id: u16) -> Self {
+        Self::standard(id, 0x7FF)
+    }
+
+    /// 29-bit ids with `id & mask` bits equal.
+    #[must_use]
+    pub const fn extended(id: u32, mask: u32) -> Self {
+        Filter {
+            id: id & 0x1FFF_FFFF,
+            mask: mask & 0x1FFF_FFFF,
+            kind: IdKind::Extended,
+        }
+    }
+
+    /// All commands of one ODrive node (`node << 5 | 0..=31`).
+    #[must_use]
+    pub const fn odrive_node(node: crate::codec::odrive::NodeId) -> Self {
+        Self::standard((node.get() as u16) << 5, 0x7E0)
+    }
+
+    /// Does `frame` pass this filter?
+    #[must_use]
+    pub fn matches(&self, frame: &CanFrame) -> bool {
+        let (id, mask) = self.socketcan_words();
+        let word = frame.raw_id() | if frame.is_extended() { EFF_FLAG } else { 0 };
+        word & mask == id & mask
+    }
+
+    /// The `(can_id, can_mask)` pair of the equivalent SocketCAN filter.
+    #[must_use]
+    pub const fn socketcan_words(&self) -> (u32, u32) {
+        match self.kind {
+            IdKind::Standard => (self.id, self.mask | EFF_FLAG),
+            IdKind::Extended => (self.id | EFF_FLAG, self.mask | EFF_FLAG),
+            IdKind::Any => (self.id, self.mask),
+        }
+    }
+}
+
+/// `CAN_EFF_FLAG` of `linux/can.h`: the extended-format bit of an id word.
+const EFF_FLAG: u32 = 0x8000_0000;
+
+/// What went wrong on the bus. Small and `Copy`, so a driver can latch it
+/// as a fault reason.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BusError {
+    /// No frame within the timeout (not an error of the bus; cf.
+    /// socketcan-rs's `ShouldRetry`).
+    Timeout,
+    /// The transmit queue is full; the frame was not sent.
+    TxQueueFull,
+    /// The controller is bus-off: it neither sends nor receives until
+    /// restarted.
+    BusOff,
+    /// The controller is error-passive (an error counter ≥ 128): it still
+    /// works, but the bus is seriously disturbed.
+    ErrorPassive,
+    /// An error counter reached the warning level (≥ 96).
+    ErrorWarning,
+    /// Frames were lost: the controller's or the socket's receive buffer,
+    /// or the transmit buffer, overflowed.
+    Overrun,
+    /// A transmitted frame was not acknowledged (no other node on the bus,
+    /// or all of them off).
+    NoAck,
+    /// A transmission did not complete in time.
+    TxTimeout,
+    /// Protocol violation on the bus (bit, stuff, form or CRC error).
+    Protocol,
+    /// Arbitration was lost (informational; the controller retries).
+    LostArbitration,
+    /// Transceiver fault (wiring: CANH/CANL open or shorted).
+    Transceiver,
+    /// The controller restarted after bus-off (informational).
+    Restarted,
+    /// The controller is back to error-active (informational).
+    BackToErrorActive,
+    /// A controller problem the driver did not specify.
+    Controller,
+    /// An error frame whose class bits are unknown (the bits).
+    UnknownError(u32),
+    /// A frame the bus cannot carry as a classic CAN frame.
+    InvalidFrame,
+    /// An operating-system I/O error (interface missing, down, ...).
+    Io {
+        /// The portable kind.
+        kind: std::io::ErrorKind,
+        /// The OS error number, when there is one (kept for the message:
+        /// many CAN socket errors have no specific kind).
+        errno: Option<i32>,
+    },
+}
+
+impl BusError {
+    /// A timeout: nothing is wrong, nothing came (socketcan-rs's
+    /// `should_retry`).
+    #[must_use]
+    pub const fn is_timeout(&self) -> bool {
+        matches!(self, BusError::Timeout)
+    }
+
+    /// The bus is unusable until an outside action (restart, reconnect):
+    /// bus-off and operating-system I/O errors.
+    #[must_use]
+    pub const fn is_fatal(&self) -> bool {
+        matches!(self, BusError::BusOff | BusError::Io { .. })
+    }
+
+    /// Frames may have been lost, but the bus still works.
+    #[must_use]
+    pub const fn frames_lost(&self) -> bool {
+        matches!(
+            self,
+            BusError::Overrun | BusError::TxQueueFull | BusError::NoAck | BusError::TxTimeout
+        )
+    }
+}
+
+impl fmt::Display for BusError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BusError::Timeout => f.write_str("receive timed out"),
+            BusError::TxQueueFull => f.write_str("transmit queue full"),
+            BusError::BusOff => f.write_str("controller is bus-off"),
+            BusError::ErrorPassive => f.write_str("controller is error-passive"),
+            BusError::ErrorWarning => f.write_str("controller error counters at warning level"),
+            BusError::Overrun => f.write_str("buffer overflow: frames lost"),
+            BusError::NoAck => f.write_str("frame not acknowledged"),
+            BusError::TxTimeout => f.write_str("transmission timed out"),
+            BusError::Protocol => f.write_str("protocol violation on the bus"),
+            BusError::LostArbitration => f.write_str("arbitration lost"),
+            BusError::Transceiver => f.write_str("transceiver (wiring) fault"),
+            BusError::Restarted => f.write_str("controller restarted"),
+            BusError::BackToErrorActive => f.write_str("controller back to error-active"),
+            BusError::Controller => f.write_str("unspecified controller problem"),
+            BusError::UnknownError(bits) => write!(f, "unknown error frame (class 0x{bits:03X})"),
+            BusError::InvalidFrame => f.write_str("not a classic CAN frame"),
+            BusError::Io { errno: Some(n), .. } => {
+                write!(f, "I/O error: {}", std::io::Error::from_raw_os_error(*n))
+            }
+            BusError::Io { kind, errno: None } => write!(f, "I/O error: {kind}"),
+        }
+    }
+}
+
+impl std::error::Error for BusError {}
+
+impl embedded_can::Error for BusError {
+    fn kind(&self) -> embedded_can::ErrorKind {
+        use embedded_can::ErrorKind;
+        match self {
+            BusError::Overrun => ErrorKind::Overrun,
+            BusError::NoAck => ErrorKind::Acknowledge,
+            _ => ErrorKind::Other,
+        }
+    }
+}
+
+impl From<std::io::Error> for BusError {
+    fn from(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock {
+            BusError::Timeout
+        } else {
+            BusError::Io {
+                kind: e.kind(),
+                errno: e.raw_os_error(),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn filter_kinds() {
+        let std_frame = CanFrame::standard(0x123, &[]).unwrap();
+        let ext_frame = CanFrame::extended(0x123, &[]).unwrap();
+        assert!(Filter::ACCEPT_ALL.matches(&std_frame));
+        assert!(Filter::ACCEPT_ALL.matches(&ext_frame));
+        assert!(Filter::exact(0x123).matches(&std_frame));
+        assert!(!Filter::exact(0x123).matches(&ext_frame));
+        assert!(Filter::extended(0x123, 0x1FFF_FFFF).matches(&ext_frame));
+        assert!(!Filter::extended(0x123, 0x1FFF_FFFF).matches(&std_frame));
+        let node = crate::codec::odrive::NodeId::new(3).unwrap();
+        let f = Filter::odrive_node(node);
+        assert!(f.matches(&CanFrame::standard(0x61, &[]).unwrap()));
+        assert!(f.matches(&CanFrame::standard(0x7F, &[]).unwrap()));
+        assert!(!f.matches(&CanFrame::standard(0x81, &[]).unwrap()));
+    }
+
+    #[test]
+    fn error_predicates() {
+        assert!(BusError::Timeout.is_timeout());
+        assert!(BusError::BusOff.is_fatal());
+        assert!(!BusError::ErrorPassive.is_fatal());
+        assert!(BusError::Overrun.frames_lost());
+        let io: BusError = std::io::Error::from(std::io::ErrorKind::NotFound).into();
+        assert_eq!(
+            io,
+            BusError::Io {
+                kind: std::io::ErrorKind::NotFound,
+                errno: None
+            }
+        );
+        let e: BusError = std::io::Error::from_raw_os_error(19).into(); // ENODEV
+        assert!(e.to_string().contains("os error 19"), "{e}");
+        let t: BusError = std::io::Error::from(std::io::ErrorKind::TimedOut).into();
+        assert_eq!(t, BusError::Timeout);
+    }
+}
