@@ -31,6 +31,9 @@ if [ -f tests/data/gen_golden.py ]; then
   "$py" tests/data/gen_golden.py
 fi
 
+step "CAN vectors from cantools / autosar-e2e (crates/sbw-can/tests/data/gen_can_vectors.py)"
+"$py" crates/sbw-can/tests/data/gen_can_vectors.py
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
@@ -66,5 +69,11 @@ if [ -f crates/sbw-py/pyproject.toml ]; then
   step "pytest (bindings against scipy / python-control)"
   "$py" -m pytest -q crates/sbw-py/tests
 fi
+
+step "release build of the sbw binary (used by the log tests)"
+cargo build --release --bin sbw
+
+step "pytest (logs read back by the Python mcap reader)"
+SBW_BIN="$root/target/release/sbw" "$py" -m pytest -q tests/python
 
 step "all tests passed"

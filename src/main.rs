@@ -23,6 +23,8 @@ struct Args {
 enum Command {
     /// Run the demonstration on the built-in defaults.
     Demo(cli::demo::DemoArgs),
+    /// One closed-loop run with a virtual driver, logged to MCAP or CSV.
+    Simulate(cli::simulate::SimulateArgs),
     /// Show, check or write parameter sets.
     #[command(subcommand)]
     Params(cli::params::ParamsCommand),
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
     let result = match args.command {
         Command::Demo(a) => cli::demo::run(&a),
         Command::Params(c) => cli::params::run(&c),
+        Command::Simulate(a) => cli::simulate::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,20 +1,23 @@
-//! `sbw demo`: the main job on built-in defaults.
+//! `sbw demo`: the main job on built-in defaults — the three haptic
+//! controllers against the same driver manoeuvre, compared on how well the
+//! motor renders the steering-feel reference (the paper's Fig. 6).
 //!
-//! Until the controllers land this simulates the *passive* force-feedback
-//! system (motor off, `M_mot = 0`) hands-on with the arm impedance (4)
-//! following a driver manoeuvre, and prints the plant's modes, the
-//! reference's characteristics and a summary of the run.
+//! The manoeuvre: hands on with the arm impedance (4), the driver's
+//! intended angle a 40-tone multisine 0.2–10 Hz (0.05 rad RMS, seeded),
+//! 60 s at 1 kHz, 10 ZOH sub-steps per period, the rig's sensor
+//! quantisation. Each run is logged to `DIR/demo-<controller>.mcap`.
 
 use std::path::PathBuf;
 
 use clap::Args;
-use sbw::core::params::Params;
-use sbw::core::plant::{self, out, OversampledPlant};
-use sbw::core::reference::Reference;
+use sbw::core::sim;
 
+use super::simulate::{
+    build, run_loop, write_log, ConfigArg, ControllerArg, ExcitationArg, SimulateArgs,
+};
 use super::{load_params, Error};
 
-/// `sbw demo [--params FILE | --preset NAME] [--duration S]`
+/// `sbw demo [--params FILE | --preset NAME] [--duration S] [--out-dir DIR]`
 #[derive(Args)]
 pub struct DemoArgs {
     /// Built-in preset name (default `start`).
@@ -23,126 +26,162 @@ pub struct DemoArgs {
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Simulated time [s].
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    /// Simulated time per controller [s].
+    #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     duration: f64,
+    /// Where the logs go (created if missing).
+    #[arg(long, default_value = "sbw-demo")]
+    out_dir: PathBuf,
+    /// Do not write logs.
+    #[arg(long)]
+    no_logs: bool,
 }
 
-fn modes_hz(a: &sbw::core::nalgebra::Matrix4<f64>) -> Vec<(f64, f64)> {
-    // (natural frequency [Hz], damping ratio) of each complex pair; real
-    // poles reported with ζ ≥ 1, the rigid-body pole at 0 Hz.
-    let ev = a.complex_eigenvalues();
-    let mut modes: Vec<(f64, f64)> = ev
-        .iter()
-        .filter(|l| l.im >= 0.0)
-        .map(|l| {
-            let wn = l.norm();
-            let zeta = if wn > 1e-9 { -l.re / wn } else { 1.0 };
-            (wn / (2.0 * std::f64::consts::PI), zeta)
-        })
-        .collect();
-    modes.sort_by(|x, y| x.0.total_cmp(&y.0));
-    modes
+fn fmt_dev(mag: f64, phase: f64) -> String {
+    if mag.is_nan() {
+        "     —       ".to_string()
+    } else {
+        format!("{mag:4.2} dB {phase:4.1}°")
+    }
 }
 
 /// Run the demo.
 pub fn run(args: &DemoArgs) -> Result<(), Error> {
-    if !(args.duration > 0.0 && args.duration.is_finite() && args.duration <= 3600.0) {
-        return Err(format!("--duration must be in (0, 3600] s, got {}", args.duration).into());
+    if !(args.duration >= 10.0 && args.duration <= 3600.0) {
+        return Err(format!(
+            "--duration must be in [10, 3600] s (the 0.2 Hz band needs 10 s), got {}",
+            args.duration
+        )
+        .into());
     }
-    let p: Params = load_params(args.params.as_deref(), args.preset.as_deref())?;
-    p.validate()?;
-    let r = Reference::new(&p.reference)?;
-
-    println!("sbw demo — passive force-feedback system (motor off), hands-on with arm impedance");
-    println!();
-    println!("reference G_ref (7) at 75 km/h:");
-    println!(
-        "  J_ref = {:.4} kg m², b_ref = {:.4} Nms/rad, c_ref = {:.3} Nm/rad (simplified inverse (17))",
-        p.reference.j_ref(),
-        p.reference.b_ref(),
-        p.reference.c_ref()
-    );
-    let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
-    println!(
-        "  yaw mode {:.3} Hz, pinion mode {:.3} Hz, zero {:.3} Hz; filter F: ω_f = {} rad/s, D_f = {}",
-        hz(r.yaw.natural_frequency()),
-        hz(r.pinion.natural_frequency()),
-        hz(r.zero.natural_frequency()),
-        p.reference.omega_f,
-        p.reference.d_f
-    );
-    let (g32, gi32) = r.realise::<f32>(p.ts)?;
-    println!(
-        "  discrete at T_s = {} ms: DC gains G_ref {:.6} rad/Nm, G_ref⁻¹F {:.4} Nm/rad (f32 realisation)",
-        p.ts * 1e3,
-        g32.dc_gain(),
-        gi32.dc_gain()
-    );
-    println!();
-    println!("plant modes (continuous):");
-    for (name, ss_a) in [
-        ("hands-off", plant::hands_off(&p).a),
-        ("rigid hands-on", plant::rigid(&p).a),
-        ("arm impedance", plant::impedance(&p).a),
-    ] {
-        let modes: Vec<String> = modes_hz(&ss_a)
-            .iter()
-            .map(|&(f, z)| {
-                if f < 1e-9 {
-                    "rigid body (0 Hz)".to_string()
-                } else if z >= 1.0 {
-                    format!("real pole {f:.2} Hz")
-                } else {
-                    format!("{f:.2} Hz (ζ {z:.2})")
-                }
-            })
-            .collect();
-        println!("  {name:<15} {}", modes.join(", "));
+    let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
+    if !args.no_logs {
+        std::fs::create_dir_all(&args.out_dir).map_err(|e| {
+            format!(
+                "{}: cannot create log directory: {e}",
+                args.out_dir.display()
+            )
+        })?;
     }
-
-    // Driver manoeuvre: θ_s,req = 0.1 rad step at 0.5 s, then a 2 Hz sine of
-    // 0.05 rad from half the run on; M_mot = 0 (passive).
-    let ss = plant::impedance(&p);
-    let n_sub = 10;
-    let mut sim = OversampledPlant::<f64, 3, 6>::new(&ss, p.ts, n_sub)?;
-    let steps = (args.duration / p.ts).round() as usize;
-    let dt_sub = p.ts / f64::from(n_sub);
-    let (mut peak_tb, mut peak_arm, mut peak_rate) = (0.0f64, 0.0f64, 0.0f64);
-    let mut last = [0.0; 6];
-    for k in 0..steps {
-        let t0 = k as f64 * p.ts;
-        last = sim.step_with(|i| {
-            let t = t0 + f64::from(i) * dt_sub;
-            let w = 2.0 * std::f64::consts::PI * 2.0;
-            let (mut th, mut om) = (if t >= 0.5 { 0.1 } else { 0.0 }, 0.0);
-            if t >= args.duration / 2.0 {
-                th += 0.05 * (w * t).sin();
-                om += 0.05 * w * (w * t).cos();
-            }
-            [th, om, 0.0]
-        });
-        peak_tb = peak_tb.max(last[out::M_TB].abs());
-        peak_arm = peak_arm.max(last[out::M_ARM].abs());
-        peak_rate = peak_rate.max(last[out::OMEGA_MOT].abs());
-    }
-    println!();
     println!(
-        "passive run: {} s at 1/T_s = {:.0} Hz, {} ZOH sub-steps per period, driver step 0.1 rad + 2 Hz sine",
+        "sbw demo — {} s per controller, hands on (arm impedance), multisine 0.2–10 Hz, {}",
         args.duration,
-        1.0 / p.ts,
-        n_sub
-    );
-    println!("  peak |M_tb|   {peak_tb:.4} Nm");
-    println!("  peak |M_arm|  {peak_arm:.4} Nm");
-    println!("  peak |ω_mot|  {peak_rate:.4} rad/s");
-    println!(
-        "  final θ_s {:.4} rad, θ_mot {:.4} rad, M_tb {:.4} Nm",
-        last[out::THETA_S],
-        last[out::THETA_MOT],
-        last[out::M_TB]
+        args.params
+            .as_ref()
+            .map(|f| f.display().to_string())
+            .unwrap_or_else(|| format!("preset `{}`", args.preset.as_deref().unwrap_or("start")))
     );
     println!();
-    println!("The haptic controllers (open loop, torque, position) are not in this build yet.");
+    println!(
+        "{:<9} {:>7} | {:^27} | {:^27} | {:>9} {:>8} {:>6}",
+        "", "", "M_tb → θ_mot vs G_ref", "M_tb → ω_mot vs s·G_ref", "RMS err", "peak", "sat"
+    );
+    println!(
+        "{:<9} {:>7} | {:>13} {:>13} | {:>13} {:>13} | {:>9} {:>8} {:>6}",
+        "control",
+        "bounded",
+        "0.2–2 Hz",
+        "2–10 Hz",
+        "0.2–2 Hz",
+        "2–10 Hz",
+        "[% ref]",
+        "[Nm]",
+        "[%]"
+    );
+    let mut logs = Vec::new();
+    for controller in [
+        ControllerArg::Open,
+        ControllerArg::Torque,
+        ControllerArg::Position,
+    ] {
+        let a = SimulateArgs {
+            controller,
+            config: ConfigArg::Impedance,
+            excitation: ExcitationArg::Multisine,
+            duration: args.duration,
+            amplitude: None,
+            hz: 2.0,
+            f0: 0.2,
+            f1: 10.0,
+            params: None,
+            preset: None,
+            seed: 1,
+            delay: 0,
+            oversampling: 10,
+            quantise: false,
+            torque_noise: 0.0,
+            c_ref: 0.0,
+            k_ref: 0.0,
+            out: None,
+        };
+        let mut loop_ = build(&a, &p)?;
+        let periods = (args.duration / p.ts).round() as usize;
+        let trace = run_loop(&mut loop_, periods, controller_name(controller));
+        let m = sim::metrics(&trace, &p)?;
+        // Above 2 Hz: combine the 2–5 and 5–10 Hz bands (RMS over both).
+        let hi = |b: &[sim::BandDeviation; 3]| {
+            let n = (b[1].bins + b[2].bins).max(1) as f64;
+            let sq = |x: f64| if x.is_nan() { 0.0 } else { x * x };
+            (
+                ((sq(b[1].mag_db) * b[1].bins as f64 + sq(b[2].mag_db) * b[2].bins as f64) / n)
+                    .sqrt(),
+                ((sq(b[1].phase_deg) * b[1].bins as f64 + sq(b[2].phase_deg) * b[2].bins as f64)
+                    / n)
+                    .sqrt(),
+            )
+        };
+        let (th_hi, om_hi) = (hi(&m.theta), hi(&m.omega));
+        let bounded = m.finite && !m.faulted && m.saturation_fraction < 0.01;
+        println!(
+            "{:<9} {:>7} | {:>13} {:>13} | {:>13} {:>13} | {:>9.1} {:>8.2} {:>6.2}",
+            controller_name(controller),
+            if bounded { "yes" } else { "NO" },
+            fmt_dev(m.theta[0].mag_db, m.theta[0].phase_deg),
+            fmt_dev(th_hi.0, th_hi.1),
+            fmt_dev(m.omega[0].mag_db, m.omega[0].phase_deg),
+            fmt_dev(om_hi.0, om_hi.1),
+            100.0 * m.rms_tracking_error / m.rms_reference,
+            m.peak_torque,
+            100.0 * m.saturation_fraction
+        );
+        if !args.no_logs {
+            let path = args
+                .out_dir
+                .join(format!("demo-{}.mcap", controller_name(controller)));
+            let meta = [
+                ("controller", controller_name(controller).to_string()),
+                ("config", "impedance".to_string()),
+                ("excitation", "multisine 0.2-10 Hz".to_string()),
+                ("seed", "1".to_string()),
+                ("params_toml", p.to_toml()),
+                ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
+            ];
+            write_log(&path, &trace, &meta)?;
+            logs.push(path);
+        }
+    }
+    println!();
+    println!(
+        "Deviations are RMS over the bins with coherence ≥ 0.95 (magnitude |dB|, phase degrees);"
+    );
+    println!("RMS err is θ_mot − G_ref·M_tb in the time domain, in % of the reference angle.");
+    if !logs.is_empty() {
+        println!();
+        println!("logs (MCAP, open in Foxglove):");
+        for l in logs {
+            println!("  {}", l.display());
+        }
+    }
     Ok(())
+}
+
+fn controller_name(c: ControllerArg) -> &'static str {
+    match c {
+        ControllerArg::Open => "open",
+        ControllerArg::Torque => "torque",
+        ControllerArg::Position => "position",
+        ControllerArg::None => "none",
+        ControllerArg::Reference => "reference",
+        ControllerArg::Motor => "motor",
+    }
 }

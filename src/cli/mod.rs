@@ -2,6 +2,7 @@
 
 pub mod demo;
 pub mod params;
+pub mod simulate;
 
 use sbw::core::params::Params;
 

@@ -20,6 +20,7 @@
 //! | [`linalg`] | small dense solves generic over fixed and dynamic sizes |
 //! | [`real`] | the per-sample scalar type (`f32` / `f64`) |
 //! | [`sensor`] | encoder and torque-sensor quantisation and noise |
+//! | [`sim`] | the closed-loop simulator: plant, sensors, control law, delay, virtual driver |
 //! | [`poly`] | small polynomial helpers: Routh–Hurwitz tests, quartic factorisation |
 //!
 //! ## Conventions
@@ -72,7 +73,10 @@ pub mod poly;
 pub mod real;
 pub mod reference;
 pub mod sensor;
+pub mod sim;
 pub mod statespace;
+#[cfg(feature = "std")]
+pub mod sysid;
 
 /// The linear-algebra crate of the public API (`SMatrix`, `Complex`), re-exported so
 /// users share one version.

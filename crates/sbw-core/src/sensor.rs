@@ -65,6 +65,11 @@ impl Sensors {
         }
     }
 
+    /// Restart the noise stream from `seed`.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = SplitMix64::new(seed);
+    }
+
     /// Read `(θ_mot, M_tb)`.
     pub fn measure(&mut self, theta_mot: f64, m_tb: f64) -> (f64, f64) {
         let mut th = theta_mot;
