@@ -56,6 +56,7 @@
 //! # let _ = Config::Rigid;
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN, `x <= 0.0` is not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

@@ -7,12 +7,12 @@
 //! python-control.
 //!
 //! Every `#[pyfunction]` here is a thin wrapper: it converts the Python
-//! arguments ([`params`], [`arrays`]), calls a plain Rust function
-//! ([`discretize`], [`design`], [`sosfilt`], `sbw_core`), and converts the
-//! result back. Bad input becomes `ValueError` / `TypeError` naming the
-//! argument or parameter key ([`error::ArgError`]); nothing panics across
-//! the boundary. Long loops run with the GIL released (`Python::detach`,
-//! pyo3's name for the former `allow_threads`).
+//! arguments ([`params`], [`arrays`], [`simulate`]), calls a plain Rust
+//! function ([`discretize`], [`design`], [`sosfilt`], `sbw_core`), and
+//! converts the result back. Bad input becomes `ValueError` / `TypeError`
+//! naming the argument or parameter key ([`error::ArgError`]); nothing
+//! panics across the boundary. Long loops run with the GIL released
+//! (`Python::detach`, pyo3's name for the former `allow_threads`).
 
 use std::borrow::Cow;
 
@@ -23,6 +23,7 @@ use pyo3::types::PyDict;
 
 use sbw_core::params::{Params, PRESETS};
 use sbw_core::plant::{self, Config};
+use sbw_core::sim::Trace;
 use sbw_core::statespace::StateSpace;
 
 pub mod arrays;
@@ -30,6 +31,7 @@ pub mod design;
 pub mod discretize;
 pub mod error;
 pub mod params;
+pub mod simulate;
 pub mod sosfilt;
 
 use error::{one_of, ArgError};
@@ -52,7 +54,7 @@ fn state_space_to_py<'py, const N: usize, const M: usize, const P: usize>(
     (np(py, &ss.a), np(py, &ss.b), np(py, &ss.c), np(py, &ss.d))
 }
 
-fn parse_config(name: &str) -> Result<Config, ArgError> {
+pub(crate) fn parse_config(name: &str) -> Result<Config, ArgError> {
     name.parse::<Config>().map_err(|_| {
         let names: Vec<&str> = Config::ALL.iter().map(|c| c.name()).collect();
         ArgError::new(
@@ -371,6 +373,203 @@ fn sosfilt_py<'py>(
     })
 }
 
+/// Run the closed loop and return its time series, one value per period.
+///
+/// One call is one ``sbw simulate`` run, with the CLI's defaults and range
+/// checks: the plant in ``config`` stepped in float64 by exact ZOH with
+/// ``oversampling`` sub-steps per controller period ``params["ts"]``, the
+/// sensors, the control law, an optional one-sample transport delay, the
+/// drive's torque limit, and the virtual driver playing ``excitation``. A
+/// period reads the sensors at its start, computes the command and holds it
+/// over the period. The run takes ``duration / ts`` periods, rounded to the
+/// nearest whole number (halves up, as in the CLI), with the GIL released
+/// (Ctrl-C is honoured between chunks of 50 000 periods).
+///
+/// Parameters
+/// ----------
+/// params
+///     A params dict (see :func:`validate`).
+/// controller
+///     The haptic controllers ``"open"`` (open loop (9); alias
+///     ``"open_loop"``), ``"torque"`` (13), ``"position"`` (25), (29), or an
+///     identification law: ``"none"`` (motor off), ``"reference"``
+///     (``M_mot = c_ref θ_mot + k_ref ω_mot``, with the true ``ω_mot``),
+///     ``"motor"`` (the excitation is the motor torque; ``"hands_off"``
+///     only).
+/// config
+///     ``"hands_off"``, ``"rigid"`` or ``"impedance"`` (see
+///     :func:`plant_state_space`). The excitation drives ``θ_s,req`` [rad]
+///     (and ``ω_s,req``, its exact rate) with ``"impedance"``, ``M_arm`` [Nm]
+///     with ``"rigid"``, an external wheel torque [Nm] with ``"hands_off"``,
+///     and the motor torque [Nm] with ``controller="motor"``.
+/// excitation
+///     ``"step"``, ``"sine"``, ``"chirp"``, ``"multisine"`` or ``"noise"``
+///     with the CLI's defaults, or a dict ``{"kind": name, field: value, ...}``
+///     with that kind's fields, a missing field taking its default (see
+///     Notes); unknown keys are rejected.
+/// duration
+///     Simulated time [s] in ``[0.001, 3600]``.
+/// seed
+///     ``0 <= seed < 2**64``: seeds the multisine phases, the noise
+///     excitation and the sensor noise; a run is deterministic for a seed.
+/// oversampling
+///     ZOH sub-steps per period, ``1..=1000``; the driver is sampled at
+///     every sub-step (``"motor"``: once per period).
+/// delay_samples
+///     Transport delay between command and actuation, 0 or 1 period.
+/// drive_limit
+///     The drive's own torque limit [Nm] (> 0) on what reaches the motor.
+/// m_max, quantum, rate_max
+///     The haptic controllers' output stage: saturation [Nm] (> 0); command
+///     quantisation step [Nm], ``None`` or ``0 < quantum <= m_max`` (the
+///     rig's is 0.03); torque-rate limit [Nm/s], ``None`` or > 0. The
+///     identification laws do not use them.
+/// sensors
+///     ``"rig"`` (encoder 0.009°, torque sensor 0.01 Nm) or ``"ideal"`` (no
+///     quantisation).
+/// torque_noise, angle_noise
+///     Standard deviations of white sensor noise, added before quantisation:
+///     [Nm] in ``[0, 10]``, [rad] in ``[0, 1]``.
+/// c_ref, k_ref
+///     Required with ``controller="reference"`` and only used there:
+///     stiffness [Nm/rad] in ``[0, 1e4]``, damping [Nms/rad] in ``[0, 1e3]``.
+/// dtype
+///     ``"float64"`` or ``"float32"``: the haptic controller's arithmetic
+///     (the world is always float64, and so is the result).
+///
+/// Returns
+/// -------
+/// trace
+///     dict of float64 1-D arrays, one value per period: ``"t"``, the period
+///     start times [s], and the logged signals as ``"topic.field"``, the
+///     MCAP log's channels (see Notes).
+///
+/// Raises
+/// ------
+/// ValueError
+///     An unknown ``controller``, ``config``, ``excitation`` name, excitation
+///     key or ``sensors`` / ``dtype`` name; a value out of range; a bad
+///     combination (``"motor"`` without ``"hands_off"``, ``"reference"``
+///     without ``c_ref`` and ``k_ref``, or these with another controller,
+///     ``quantum > m_max``); invalid ``params``. The message names the
+///     argument or key.
+/// TypeError
+///     An argument of the wrong type (e.g. a float ``oversampling``, a
+///     ``bool`` where a number belongs), an unknown keyword argument, or
+///     wrongly typed ``params``.
+///
+/// Notes
+/// -----
+/// Excitations and their fields (CLI defaults in parentheses):
+///
+/// - ``"step"``: ``amplitude``, ``t0`` [s] in ``[0, 3600]`` (0.5);
+/// - ``"sine"``: ``amplitude``, ``hz`` (2);
+/// - ``"chirp"``: logarithmic, ``amplitude``, ``f0``, ``f1`` (0.2, 10),
+///   ``duration`` of the sweep [s] (the run's), then holding ``f1``;
+/// - ``"multisine"``: ``rms``, ``f0``, ``f1`` (0.2, 10), ``tones`` (40, at
+///   most 64; log-spaced, seeded phases);
+/// - ``"noise"``: seeded Gaussian noise through ``w²/(s + w)²``, ``rms``
+///   (stationary), ``cutoff_hz`` (10).
+///
+/// The default amplitude (or RMS) is 0.05 rad with ``"impedance"``, 0.3 Nm
+/// with ``controller="motor"``, 1 Nm otherwise. Amplitudes are limited to
+/// ``[-10, 10]``, frequencies [Hz] to ``[0.001, 200]`` with ``f0 <= f1``.
+///
+/// Logged signals, all at the start of the period:
+///
+/// - ``measurement.theta_mot``, ``measurement.m_tb``: the sensor readings
+///   the law used;
+/// - ``command.m_mot``: the command; ``command.m_mot_applied``: what reached
+///   the motor this period (after the delay and ``drive_limit``);
+/// - ``controller.reference`` (``M_tb,ref`` [Nm] or ``θ_mot,ref`` [rad]),
+///   ``controller.error``, ``controller.integrator`` (the integral term
+///   after this period's update, i.e. the one the next command uses [Nm]),
+///   ``controller.saturated``, ``controller.fault`` (1.0 when the command
+///   was limited / a fault is latched): haptic controllers only, 0
+///   otherwise;
+/// - ``excitation.value``, ``excitation.rate``: the driver's input
+///   (``θ_s,req``, ``ω_s,req`` with ``"impedance"``; the rate is 0
+///   otherwise); ``excitation.m_arm``: the arm torque [Nm];
+/// - ``plant.theta_s``, ``plant.omega_s``, ``plant.theta_mot``,
+///   ``plant.omega_mot``, ``plant.m_tb``: the true plant signals.
+#[pyfunction]
+#[pyo3(
+    name = "simulate",
+    signature = (
+        params, controller, config, excitation, duration, seed = None, *,
+        oversampling = None, delay_samples = None, drive_limit = None, m_max = None,
+        quantum = None, rate_max = None, sensors = None, torque_noise = None,
+        angle_noise = None, c_ref = None, k_ref = None, dtype = None
+    ),
+    text_signature = "(params, controller, config, excitation, duration, seed=0, *, \
+        oversampling=10, delay_samples=0, drive_limit=7.5, m_max=7.5, quantum=None, \
+        rate_max=None, sensors='rig', torque_noise=0.0, angle_noise=0.0, c_ref=None, \
+        k_ref=None, dtype='float64')"
+)]
+#[allow(clippy::too_many_arguments)]
+fn simulate_py<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    controller: &Bound<'py, PyAny>,
+    config: &Bound<'py, PyAny>,
+    excitation: &Bound<'py, PyAny>,
+    duration: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
+    oversampling: Option<&Bound<'py, PyAny>>,
+    delay_samples: Option<&Bound<'py, PyAny>>,
+    drive_limit: Option<&Bound<'py, PyAny>>,
+    m_max: Option<&Bound<'py, PyAny>>,
+    quantum: Option<&Bound<'py, PyAny>>,
+    rate_max: Option<&Bound<'py, PyAny>>,
+    sensors: Option<&Bound<'py, PyAny>>,
+    torque_noise: Option<&Bound<'py, PyAny>>,
+    angle_noise: Option<&Bound<'py, PyAny>>,
+    c_ref: Option<&Bound<'py, PyAny>>,
+    k_ref: Option<&Bound<'py, PyAny>>,
+    dtype: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let setup = simulate::Setup::parse(
+        &simulate::RawArgs {
+            params,
+            controller,
+            config,
+            excitation,
+            duration,
+            seed,
+        },
+        &simulate::RawOptions {
+            oversampling,
+            delay_samples,
+            drive_limit,
+            m_max,
+            quantum,
+            rate_max,
+            sensors,
+            torque_noise,
+            angle_noise,
+            c_ref,
+            k_ref,
+            dtype,
+        },
+    )?;
+    let trace = match setup.precision {
+        sosfilt::Precision::F64 => {
+            let sim = setup.build::<f64>().map_err(simulate::sim_error)?;
+            simulate::run(py, sim, setup.periods)?
+        }
+        sosfilt::Precision::F32 => {
+            let sim = setup.build::<f32>().map_err(simulate::sim_error)?;
+            simulate::run(py, sim, setup.periods)?
+        }
+    };
+    let out = PyDict::new(py);
+    out.set_item("t", trace.t.into_pyarray(py))?;
+    for (name, column) in Trace::names().into_iter().zip(trace.columns) {
+        out.set_item(name, column.into_pyarray(py))?;
+    }
+    Ok(out)
+}
+
 /// Native core of the `sbw` package (import `sbw`, not this module).
 #[pymodule]
 fn _sbw(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -384,5 +583,6 @@ fn _sbw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sos_reference, m)?)?;
     m.add_function(wrap_pyfunction!(sos_filter, m)?)?;
     m.add_function(wrap_pyfunction!(sosfilt_py, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
     Ok(())
 }

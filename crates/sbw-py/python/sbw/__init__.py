@@ -24,6 +24,11 @@ sos_reference, sos_filter
 sosfilt
     Filter a signal through an ``sos`` cascade in one of sbw's realisations
     (DF2T, DF1, state-variable), in float64 or float32.
+simulate
+    One closed-loop run (plant, sensors, haptic controller or identification
+    law, virtual driver) as a dict of time series named like the MCAP log;
+    its linear case equals ``scipy.signal.dlsim`` of the same discrete
+    interconnection.
 """
 
 from ._sbw import (
@@ -32,6 +37,7 @@ from ._sbw import (
     plant_state_space,
     preset,
     presets,
+    simulate,
     sos_filter,
     sos_reference,
     sosfilt,
@@ -39,24 +45,37 @@ from ._sbw import (
     version,
 )
 from ._types import (
+    ChirpExcitationDict,
+    ExcitationDict,
     GainsDict,
+    MultisineExcitationDict,
+    NoiseExcitationDict,
     ParamsDict,
     PositionGainsDict,
     ReferenceDict,
+    SineExcitationDict,
+    StepExcitationDict,
     TorqueGainsDict,
 )
 
 __all__ = [
+    "ChirpExcitationDict",
+    "ExcitationDict",
     "GainsDict",
+    "MultisineExcitationDict",
+    "NoiseExcitationDict",
     "ParamsDict",
     "PositionGainsDict",
     "ReferenceDict",
+    "SineExcitationDict",
+    "StepExcitationDict",
     "TorqueGainsDict",
     "__version__",
     "discretize",
     "plant_state_space",
     "preset",
     "presets",
+    "simulate",
     "sos_filter",
     "sos_reference",
     "sosfilt",

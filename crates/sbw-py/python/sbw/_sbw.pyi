@@ -9,7 +9,7 @@ from typing import Literal, overload
 import numpy as np
 import numpy.typing as npt
 
-from sbw._types import ParamsDict
+from sbw._types import ExcitationDict, ParamsDict
 
 _F64 = npt.NDArray[np.float64]
 _F32 = npt.NDArray[np.float32]
@@ -18,6 +18,9 @@ _Method = Literal["zoh", "tustin"]
 _Reference = Literal["g_ref", "g_ref_inv_f"]
 _Filter = Literal["lowpass", "lowpass_derivative", "lowpass_second_derivative"]
 _Realisation = Literal["df2t", "df1", "svf"]
+_Controller = Literal["open", "open_loop", "torque", "position", "none", "reference", "motor"]
+_Excitation = Literal["step", "sine", "chirp", "multisine", "noise"]
+_Sensors = Literal["rig", "ideal"]
 
 __all__ = [
     "__version__",
@@ -30,6 +33,7 @@ __all__ = [
     "sos_reference",
     "sos_filter",
     "sosfilt",
+    "simulate",
 ]
 
 __version__: str
@@ -252,3 +256,145 @@ def sosfilt(
     *,
     dtype: Literal["float32"],
 ) -> _F32: ...
+
+def simulate(
+    params: ParamsDict,
+    controller: _Controller,
+    config: _Config,
+    excitation: _Excitation | ExcitationDict,
+    duration: float,
+    seed: int = 0,
+    *,
+    oversampling: int = 10,
+    delay_samples: int = 0,
+    drive_limit: float = 7.5,
+    m_max: float = 7.5,
+    quantum: float | None = None,
+    rate_max: float | None = None,
+    sensors: _Sensors = "rig",
+    torque_noise: float = 0.0,
+    angle_noise: float = 0.0,
+    c_ref: float | None = None,
+    k_ref: float | None = None,
+    dtype: Literal["float64", "float32"] = "float64",
+) -> dict[str, _F64]:
+    """Run the closed loop and return its time series, one value per period.
+
+    One call is one ``sbw simulate`` run, with the CLI's defaults and range
+    checks: the plant in ``config`` stepped in float64 by exact ZOH with
+    ``oversampling`` sub-steps per controller period ``params["ts"]``, the
+    sensors, the control law, an optional one-sample transport delay, the
+    drive's torque limit, and the virtual driver playing ``excitation``. A
+    period reads the sensors at its start, computes the command and holds it
+    over the period. The run takes ``duration / ts`` periods, rounded to the
+    nearest whole number (halves up, as in the CLI), with the GIL released
+    (Ctrl-C is honoured between chunks of 50 000 periods).
+
+    Parameters
+    ----------
+    params
+        A params dict (see :func:`validate`).
+    controller
+        The haptic controllers ``"open"`` (open loop (9); alias
+        ``"open_loop"``), ``"torque"`` (13), ``"position"`` (25), (29), or an
+        identification law: ``"none"`` (motor off), ``"reference"``
+        (``M_mot = c_ref θ_mot + k_ref ω_mot``, with the true ``ω_mot``),
+        ``"motor"`` (the excitation is the motor torque; ``"hands_off"``
+        only).
+    config
+        ``"hands_off"``, ``"rigid"`` or ``"impedance"`` (see
+        :func:`plant_state_space`). The excitation drives ``θ_s,req`` [rad]
+        (and ``ω_s,req``, its exact rate) with ``"impedance"``, ``M_arm`` [Nm]
+        with ``"rigid"``, an external wheel torque [Nm] with ``"hands_off"``,
+        and the motor torque [Nm] with ``controller="motor"``.
+    excitation
+        ``"step"``, ``"sine"``, ``"chirp"``, ``"multisine"`` or ``"noise"``
+        with the CLI's defaults, or a dict ``{"kind": name, field: value, ...}``
+        with that kind's fields, a missing field taking its default (see
+        Notes); unknown keys are rejected.
+    duration
+        Simulated time [s] in ``[0.001, 3600]``.
+    seed
+        ``0 <= seed < 2**64``: seeds the multisine phases, the noise
+        excitation and the sensor noise; a run is deterministic for a seed.
+    oversampling
+        ZOH sub-steps per period, ``1..=1000``; the driver is sampled at
+        every sub-step (``"motor"``: once per period).
+    delay_samples
+        Transport delay between command and actuation, 0 or 1 period.
+    drive_limit
+        The drive's own torque limit [Nm] (> 0) on what reaches the motor.
+    m_max, quantum, rate_max
+        The haptic controllers' output stage: saturation [Nm] (> 0); command
+        quantisation step [Nm], ``None`` or ``0 < quantum <= m_max`` (the
+        rig's is 0.03); torque-rate limit [Nm/s], ``None`` or > 0. The
+        identification laws do not use them.
+    sensors
+        ``"rig"`` (encoder 0.009°, torque sensor 0.01 Nm) or ``"ideal"`` (no
+        quantisation).
+    torque_noise, angle_noise
+        Standard deviations of white sensor noise, added before quantisation:
+        [Nm] in ``[0, 10]``, [rad] in ``[0, 1]``.
+    c_ref, k_ref
+        Required with ``controller="reference"`` and only used there:
+        stiffness [Nm/rad] in ``[0, 1e4]``, damping [Nms/rad] in ``[0, 1e3]``.
+    dtype
+        ``"float64"`` or ``"float32"``: the haptic controller's arithmetic
+        (the world is always float64, and so is the result).
+
+    Returns
+    -------
+    trace
+        dict of float64 1-D arrays, one value per period: ``"t"``, the period
+        start times [s], and the logged signals as ``"topic.field"``, the
+        MCAP log's channels (see Notes).
+
+    Raises
+    ------
+    ValueError
+        An unknown ``controller``, ``config``, ``excitation`` name, excitation
+        key or ``sensors`` / ``dtype`` name; a value out of range; a bad
+        combination (``"motor"`` without ``"hands_off"``, ``"reference"``
+        without ``c_ref`` and ``k_ref``, or these with another controller,
+        ``quantum > m_max``); invalid ``params``. The message names the
+        argument or key.
+    TypeError
+        An argument of the wrong type (e.g. a float ``oversampling``, a
+        ``bool`` where a number belongs), an unknown keyword argument, or
+        wrongly typed ``params``.
+
+    Notes
+    -----
+    Excitations and their fields (CLI defaults in parentheses):
+
+    - ``"step"``: ``amplitude``, ``t0`` [s] in ``[0, 3600]`` (0.5);
+    - ``"sine"``: ``amplitude``, ``hz`` (2);
+    - ``"chirp"``: logarithmic, ``amplitude``, ``f0``, ``f1`` (0.2, 10),
+      ``duration`` of the sweep [s] (the run's), then holding ``f1``;
+    - ``"multisine"``: ``rms``, ``f0``, ``f1`` (0.2, 10), ``tones`` (40, at
+      most 64; log-spaced, seeded phases);
+    - ``"noise"``: seeded Gaussian noise through ``w²/(s + w)²``, ``rms``
+      (stationary), ``cutoff_hz`` (10).
+
+    The default amplitude (or RMS) is 0.05 rad with ``"impedance"``, 0.3 Nm
+    with ``controller="motor"``, 1 Nm otherwise. Amplitudes are limited to
+    ``[-10, 10]``, frequencies [Hz] to ``[0.001, 200]`` with ``f0 <= f1``.
+
+    Logged signals, all at the start of the period:
+
+    - ``measurement.theta_mot``, ``measurement.m_tb``: the sensor readings
+      the law used;
+    - ``command.m_mot``: the command; ``command.m_mot_applied``: what reached
+      the motor this period (after the delay and ``drive_limit``);
+    - ``controller.reference`` (``M_tb,ref`` [Nm] or ``θ_mot,ref`` [rad]),
+      ``controller.error``, ``controller.integrator`` (the integral term
+      after this period's update, i.e. the one the next command uses [Nm]),
+      ``controller.saturated``, ``controller.fault`` (1.0 when the command
+      was limited / a fault is latched): haptic controllers only, 0
+      otherwise;
+    - ``excitation.value``, ``excitation.rate``: the driver's input
+      (``θ_s,req``, ``ω_s,req`` with ``"impedance"``; the rate is 0
+      otherwise); ``excitation.m_arm``: the arm torque [Nm];
+    - ``plant.theta_s``, ``plant.omega_s``, ``plant.theta_mot``,
+      ``plant.omega_mot``, ``plant.m_tb``: the true plant signals.
+    """

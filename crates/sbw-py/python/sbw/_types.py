@@ -1,7 +1,10 @@
-"""Typed shapes of the params dict (see :func:`sbw.preset`).
+"""Typed shapes of the params dict (see :func:`sbw.preset`) and of the
+excitation dicts of :func:`sbw.simulate`.
 
-All values are SI: kg m², Nms/rad, Nm/rad, rad/s, s. Every key is required
-and unknown keys are rejected by every function that takes ``params``.
+All values are SI: kg m², Nms/rad, Nm/rad, rad/s, s. Every params key is
+required and unknown keys are rejected by every function that takes
+``params``. In an excitation dict only ``kind`` is required; a missing field
+takes the CLI's default, an unknown key is rejected.
 """
 
 from __future__ import annotations
@@ -9,10 +12,16 @@ from __future__ import annotations
 import typing
 
 __all__ = [
+    "ChirpExcitationDict",
+    "ExcitationDict",
     "GainsDict",
+    "MultisineExcitationDict",
+    "NoiseExcitationDict",
     "ParamsDict",
     "PositionGainsDict",
     "ReferenceDict",
+    "SineExcitationDict",
+    "StepExcitationDict",
     "TorqueGainsDict",
 ]
 
@@ -78,3 +87,75 @@ class ParamsDict(typing.TypedDict):
     gains: GainsDict
     ts: float
     """Controller period T_s [s], > 0 (default 1 ms)."""
+
+
+class _StepKind(typing.TypedDict):
+    kind: typing.Literal["step"]
+
+
+class StepExcitationDict(_StepKind, total=False):
+    """A step of ``amplitude`` (default: see :func:`sbw.simulate`) at ``t0`` [s] (0.5)."""
+
+    amplitude: float
+    t0: float
+
+
+class _SineKind(typing.TypedDict):
+    kind: typing.Literal["sine"]
+
+
+class SineExcitationDict(_SineKind, total=False):
+    """``amplitude · sin(2π hz t)``, ``hz`` [Hz] (default 2)."""
+
+    amplitude: float
+    hz: float
+
+
+class _ChirpKind(typing.TypedDict):
+    kind: typing.Literal["chirp"]
+
+
+class ChirpExcitationDict(_ChirpKind, total=False):
+    """A logarithmic chirp ``f0 → f1`` [Hz] (0.2, 10) over ``duration`` [s]
+    (default: the run's), then holding ``f1``."""
+
+    amplitude: float
+    f0: float
+    f1: float
+    duration: float
+
+
+class _MultisineKind(typing.TypedDict):
+    kind: typing.Literal["multisine"]
+
+
+class MultisineExcitationDict(_MultisineKind, total=False):
+    """``tones`` (40, at most 64) log-spaced sines in ``[f0, f1]`` [Hz]
+    (0.2, 10) with seeded phases, scaled to the RMS value ``rms``."""
+
+    rms: float
+    f0: float
+    f1: float
+    tones: int
+
+
+class _NoiseKind(typing.TypedDict):
+    kind: typing.Literal["noise"]
+
+
+class NoiseExcitationDict(_NoiseKind, total=False):
+    """Seeded Gaussian noise through ``w²/(s + w)²`` at ``cutoff_hz`` [Hz]
+    (10), stationary RMS ``rms``."""
+
+    rms: float
+    cutoff_hz: float
+
+
+ExcitationDict = typing.Union[
+    StepExcitationDict,
+    SineExcitationDict,
+    ChirpExcitationDict,
+    MultisineExcitationDict,
+    NoiseExcitationDict,
+]
+"""Any excitation dict of :func:`sbw.simulate`."""
