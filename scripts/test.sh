@@ -70,10 +70,8 @@ if [ -f crates/sbw-py/pyproject.toml ]; then
   "$py" -m pytest -q crates/sbw-py/tests
 fi
 
-step "release build of the sbw binary (used by the log tests)"
-cargo build --release --bin sbw
-
-step "pytest (logs read back by the Python mcap reader)"
-SBW_BIN="$root/target/release/sbw" "$py" -m pytest -q tests/python
+step "pytest (logs of the sbw binary read back by the Python mcap reader)"
+# The debug binary `cargo test` built for tests/cli.rs (opt-level 1).
+SBW_BIN="$root/target/debug/sbw" "$py" -m pytest -q tests/python
 
 step "all tests passed"
