@@ -25,6 +25,8 @@ enum Command {
     Demo(cli::demo::DemoArgs),
     /// One closed-loop run with a virtual driver, logged to MCAP or CSV.
     Simulate(cli::simulate::SimulateArgs),
+    /// Margins, bandwidths and the reproduction table; figure sweeps.
+    Analyze(cli::analyze::AnalyzeArgs),
     /// Show, check or write parameter sets.
     #[command(subcommand)]
     Params(cli::params::ParamsCommand),
@@ -33,6 +35,7 @@ enum Command {
 fn main() -> ExitCode {
     let args = Args::parse();
     let result = match args.command {
+        Command::Analyze(a) => cli::analyze::run(&a),
         Command::Demo(a) => cli::demo::run(&a),
         Command::Params(c) => cli::params::run(&c),
         Command::Simulate(a) => cli::simulate::run(&a),

@@ -1,5 +1,6 @@
 //! Subcommands of the `sbw` binary, one module each.
 
+pub mod analyze;
 pub mod demo;
 pub mod params;
 pub mod simulate;

@@ -51,6 +51,7 @@ use crate::reference::ReferenceError;
 pub mod bandwidth;
 pub mod blocks;
 pub mod bounds;
+pub mod calibrate;
 pub mod closedloop;
 pub mod grid;
 pub mod limits;

@@ -1,0 +1,819 @@
+//! Calibration of the plant, reference and gains to the paper's reported
+//! figures R1–R7 (SPEC §7, issue 4 §4), and the reproduction table.
+//!
+//! The paper publishes no parameters. [`metrics`] evaluates everything the
+//! targets talk about (continuous design, as the paper's analysis is
+//! continuous) plus the stability of every loop in the discrete
+//! implementation (ZOH plant, `T_s`, no delay). [`objective`] is the
+//! weighted sum of squared normalised residuals
+//! `Σ ((value − target)/scale)²` over the targets of [`TERMS`], plus hinge
+//! penalties for the inequality targets (bounds (21), (23), (36), (38),
+//! positive contact margins) and `100` for every discrete loop (0 delay)
+//! that is unstable. [`calibrate`] minimises it with a deterministic
+//! coordinate (pattern) search over the vector of [`DIMS`], each mapped
+//! (log-scale) onto its SPEC §7 physical range, so every iterate is
+//! physical. The ignored test `run_calibration` re-runs the search from
+//! [`Params::start`] and prints the preset numbers (`Params::chugh2018`).
+//!
+//! [`targets`] produces the reproduction table (id, paper value,
+//! reproduced value, met, why not).
+
+use super::bandwidth::loop_bandwidth_hz;
+use super::bounds;
+use super::closedloop::contact_margins;
+use super::loops::{Loop, LoopSpec};
+use super::margins::loop_margins;
+use super::{AnalysisError, Arm, Domain};
+use crate::control::Kind;
+use crate::params::{Params, ReferenceParams};
+
+/// One calibrated dimension: name, lower and upper bound (log-mapped).
+#[derive(Clone, Copy, Debug)]
+pub struct Dim {
+    /// Name (the TOML key or the reference mode parameter).
+    pub name: &'static str,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// The calibrated vector. Plant and arm bounds are SPEC §7's physical
+/// ranges (`j_arm` ≥ 0.01 so that "with arm" means something); the
+/// reference is built by [`ReferenceParams::from_modes`] with
+/// `J_ref = jref_ratio · J_mot` (≥ 5 J_mot), yaw 1–2 Hz, pinion 2–3 Hz
+/// (damping ratios and `ζ_z` as in `start`); `ω_f = 200`, `D_f = 1` fixed.
+pub const DIMS: [Dim; 17] = [
+    Dim {
+        name: "j_s",
+        lo: 0.02,
+        hi: 0.06,
+    },
+    Dim {
+        name: "b_s",
+        lo: 0.005,
+        hi: 0.5,
+    },
+    Dim {
+        name: "c_tb",
+        lo: 50.0,
+        hi: 2000.0,
+    },
+    Dim {
+        name: "k_tb",
+        lo: 0.01,
+        hi: 1.0,
+    },
+    Dim {
+        name: "j_mot",
+        lo: 0.002,
+        hi: 0.03,
+    },
+    Dim {
+        name: "b_mot",
+        lo: 0.01,
+        hi: 0.5,
+    },
+    Dim {
+        name: "j_arm",
+        lo: 0.01,
+        hi: 0.15,
+    },
+    Dim {
+        name: "jref_ratio",
+        lo: 5.0,
+        hi: 40.0,
+    },
+    Dim {
+        name: "c_ref",
+        lo: 2.0,
+        hi: 40.0,
+    },
+    Dim {
+        name: "yaw_hz",
+        lo: 1.0,
+        hi: 2.0,
+    },
+    Dim {
+        name: "pinion_hz",
+        lo: 2.0,
+        hi: 3.0,
+    },
+    Dim {
+        name: "torque.kp",
+        lo: 0.05,
+        hi: 20.0,
+    },
+    Dim {
+        name: "torque.ki",
+        lo: 1.0,
+        hi: 3000.0,
+    },
+    Dim {
+        name: "position.kp",
+        lo: 1.0,
+        hi: 500.0,
+    },
+    Dim {
+        name: "position.kd",
+        lo: 0.01,
+        hi: 20.0,
+    },
+    Dim {
+        name: "position.ki",
+        lo: 0.1,
+        hi: 3000.0,
+    },
+    Dim {
+        name: "position.kd2",
+        lo: 1e-5,
+        hi: 0.1,
+    },
+];
+
+/// The reference mode parameters kept fixed: yaw ζ, pinion ζ, ζ_z.
+const ZETAS: (f64, f64, f64) = (0.5, 0.35, 0.6);
+
+/// Build parameters from a physical vector (in the order of [`DIMS`]);
+/// `c_arm`, `k_arm`, `T_s` from `base`.
+#[must_use]
+pub fn params_from(x: &[f64; 17], base: &Params) -> Params {
+    let mut p = *base;
+    p.plant.j_s = x[0];
+    p.plant.b_s = x[1];
+    p.plant.c_tb = x[2];
+    p.plant.k_tb = x[3];
+    p.plant.j_mot = x[4];
+    p.plant.b_mot = x[5];
+    p.arm.j_arm = x[6];
+    p.reference = ReferenceParams::from_modes(
+        x[7] * x[4],
+        x[8],
+        x[9],
+        ZETAS.0,
+        x[10],
+        ZETAS.1,
+        ZETAS.2,
+        200.0,
+        1.0,
+    );
+    p.gains.torque.kp = x[11];
+    p.gains.torque.ki = x[12];
+    p.gains.position.kp = x[13];
+    p.gains.position.kd = x[14];
+    p.gains.position.ki = x[15];
+    p.gains.position.kd2 = x[16];
+    p
+}
+
+fn to_unit(x: &[f64; 17]) -> [f64; 17] {
+    let mut u = [0.0; 17];
+    for i in 0..17 {
+        let d = DIMS[i];
+        let v = x[i].clamp(d.lo, d.hi);
+        u[i] = (v / d.lo).ln() / (d.hi / d.lo).ln();
+    }
+    u
+}
+
+fn from_unit(u: &[f64; 17]) -> [f64; 17] {
+    let mut x = [0.0; 17];
+    for i in 0..17 {
+        let d = DIMS[i];
+        x[i] = d.lo * (d.hi / d.lo).powf(u[i].clamp(0.0, 1.0));
+    }
+    x
+}
+
+/// The vector of [`DIMS`] read back from parameters (reference modes from
+/// `start` when `p`'s reference was not built by `from_modes`: the yaw and
+/// pinion frequencies are recovered from the denominator's roots only
+/// approximately, so pass them).
+#[must_use]
+pub fn vector_of(p: &Params, yaw_hz: f64, pinion_hz: f64) -> [f64; 17] {
+    [
+        p.plant.j_s,
+        p.plant.b_s,
+        p.plant.c_tb,
+        p.plant.k_tb,
+        p.plant.j_mot,
+        p.plant.b_mot,
+        p.arm.j_arm,
+        p.reference.j_ref() / p.plant.j_mot,
+        p.reference.c_ref(),
+        yaw_hz,
+        pinion_hz,
+        p.gains.torque.kp,
+        p.gains.torque.ki,
+        p.gains.position.kp,
+        p.gains.position.kd,
+        p.gains.position.ki.max(DIMS[15].lo),
+        p.gains.position.kd2.max(DIMS[16].lo),
+    ]
+}
+
+/// The R5 example gains `K_p,θ = 30, K_d,θ = 2, K_i = K_d2 = 0`.
+#[must_use]
+pub fn with_fig5_gains(p: &Params) -> Params {
+    let mut q = *p;
+    q.gains.position.kp = 30.0;
+    q.gains.position.kd = 2.0;
+    q.gains.position.ki = 0.0;
+    q.gains.position.kd2 = 0.0;
+    q
+}
+
+/// `c_arm` values of the R7 contact check \[Nm/rad\].
+pub const C_ARM_GRID: [f64; 5] = [0.0, 25.0, 50.0, 75.0, 100.0];
+
+/// Everything the targets use (continuous unless named discrete).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Metrics {
+    /// L_O PM \[deg\], [none, rigid].
+    pub pm_o: [f64; 2],
+    /// L_in_M PM \[deg\].
+    pub pm_in_m: [f64; 2],
+    /// L_in_M upper GM is infinite, [none, rigid].
+    pub gm_inf_in_m: [bool; 2],
+    /// L_o_M PM \[deg\].
+    pub pm_o_m: [f64; 2],
+    /// Torque bandwidth \[Hz\].
+    pub bw_torque: [f64; 2],
+    /// Position bandwidth, final gains \[Hz\].
+    pub bw_pos: [f64; 2],
+    /// L_in_theta PM, final gains \[deg\].
+    pub pm_in_theta: [f64; 2],
+    /// L_o_theta PM, final gains \[deg\].
+    pub pm_o_theta: [f64; 2],
+    /// Position bandwidth at the Fig. 5 gains \[Hz\].
+    pub bw_pos_fig5: [f64; 2],
+    /// L_in_theta PM at the Fig. 5 gains \[deg\].
+    pub pm_in_theta_fig5: [f64; 2],
+    /// Bounds (21), (23), (36), (38) hold, each for both arm settings.
+    pub bounds_hold: [bool; 4],
+    /// Hinge violation of each bound (0 when it holds, relative otherwise).
+    pub bounds_violation: [f64; 4],
+    /// Continuous loops all stable.
+    pub continuous_stable: bool,
+    /// Number of discrete loops (0 delay, both arms) that are unstable.
+    pub discrete_d0_unstable: usize,
+    /// Number of discrete loops with 1 sample delay that are unstable.
+    pub discrete_d1_unstable: usize,
+}
+
+fn pm(p: &Params, l: Loop, arm: Arm) -> Result<(f64, bool, bool), AnalysisError> {
+    let m = loop_margins(p, &LoopSpec::new(l, arm, Domain::Continuous, 0))?;
+    Ok((
+        m.pm_deg.unwrap_or(f64::INFINITY),
+        m.gm_upper_db.is_none(),
+        m.stable,
+    ))
+}
+
+fn bw(p: &Params, l: Loop, arm: Arm) -> Result<f64, AnalysisError> {
+    Ok(loop_bandwidth_hz(p, &LoopSpec::new(l, arm, Domain::Continuous, 0))?.unwrap_or(f64::NAN))
+}
+
+fn stable(p: &Params, l: Loop, arm: Arm, d: u32) -> Result<bool, AnalysisError> {
+    super::loops::closed_loop(p, &LoopSpec::new(l, arm, Domain::Discrete, d))?.is_stable()
+}
+
+/// Evaluate [`Metrics`]; `with_d1` also counts the 1-delay instabilities.
+pub fn metrics(p: &Params, with_d1: bool) -> Result<Metrics, AnalysisError> {
+    p.validate()?;
+    let q = with_fig5_gains(p);
+    let mut m = Metrics {
+        pm_o: [0.0; 2],
+        pm_in_m: [0.0; 2],
+        gm_inf_in_m: [false; 2],
+        pm_o_m: [0.0; 2],
+        bw_torque: [0.0; 2],
+        bw_pos: [0.0; 2],
+        pm_in_theta: [0.0; 2],
+        pm_o_theta: [0.0; 2],
+        bw_pos_fig5: [0.0; 2],
+        pm_in_theta_fig5: [0.0; 2],
+        bounds_hold: [true; 4],
+        bounds_violation: [0.0; 4],
+        continuous_stable: true,
+        discrete_d0_unstable: 0,
+        discrete_d1_unstable: 0,
+    };
+    for (i, arm) in Arm::ALL.into_iter().enumerate() {
+        let mut st = |v: (f64, bool, bool)| {
+            m.continuous_stable &= v.2;
+            v
+        };
+        m.pm_o[i] = st(pm(p, Loop::O, arm)?).0;
+        let inm = st(pm(p, Loop::InM, arm)?);
+        m.pm_in_m[i] = inm.0;
+        m.gm_inf_in_m[i] = inm.1;
+        m.pm_o_m[i] = st(pm(p, Loop::OM, arm)?).0;
+        m.pm_in_theta[i] = st(pm(p, Loop::InTheta, arm)?).0;
+        m.pm_o_theta[i] = st(pm(p, Loop::OTheta, arm)?).0;
+        m.pm_in_theta_fig5[i] = pm(&q, Loop::InTheta, arm)?.0;
+        m.bw_torque[i] = bw(p, Loop::InM, arm)?;
+        m.bw_pos[i] = bw(p, Loop::InTheta, arm)?;
+        m.bw_pos_fig5[i] = bw(&q, Loop::InTheta, arm)?;
+        for l in Loop::ALL {
+            if !stable(p, l, arm, 0)? {
+                m.discrete_d0_unstable += 1;
+            }
+            if with_d1 && !stable(p, l, arm, 1)? {
+                m.discrete_d1_unstable += 1;
+            }
+        }
+        // Bounds (analytic formulas at the design's values).
+        let ki = p.gains.torque.ki;
+        let a21 = bounds::ki_m_upper(p, arm);
+        let v21 = if ki < a21 { 0.0 } else { ki / a21 - 1.0 + 1e-3 };
+        let omega_in = 2.0 * core::f64::consts::PI * m.bw_torque[i];
+        let v23 = match bounds::omega_in_lower(p, arm) {
+            Some(a) if omega_in.is_finite() && omega_in > a => 0.0,
+            Some(a) if omega_in.is_finite() => a / omega_in - 1.0 + 1e-3,
+            _ => 1.0,
+        };
+        let kit = p.gains.position.ki;
+        let a36 = bounds::ki_theta_upper(p, arm);
+        let v36 = if kit < a36 {
+            0.0
+        } else {
+            kit / a36 - 1.0 + 1e-3
+        };
+        let kd = p.gains.position.kd;
+        let v38 = match bounds::kd_theta_quadratic(p, arm) {
+            Some((b, c)) => {
+                let f = kd * kd + b * kd + c;
+                if f > 0.0 {
+                    0.0
+                } else {
+                    -f / (kd * kd + b.abs() * kd + c.abs()).max(1e-12) + 1e-3
+                }
+            }
+            None => {
+                if p.reference.j_ref() > p.plant.j_mot {
+                    0.0
+                } else {
+                    1.0
+                }
+            }
+        };
+        for (k, v) in [v21, v23, v36, v38].into_iter().enumerate() {
+            m.bounds_violation[k] += v;
+            m.bounds_hold[k] &= v == 0.0;
+        }
+    }
+    Ok(m)
+}
+
+/// The contact margins of R7: `L_d` PM \[deg\] of the torque and the
+/// position controller over [`C_ARM_GRID`], `[kind][arm]\[c\]`.
+pub fn contact_pms(p: &Params) -> Result<[[[f64; 5]; 2]; 2], AnalysisError> {
+    let mut out = [[[0.0; 5]; 2]; 2];
+    for (k, kind) in [Kind::Torque, Kind::Position].into_iter().enumerate() {
+        for (a, arm) in Arm::ALL.into_iter().enumerate() {
+            for (c, &c_arm) in C_ARM_GRID.iter().enumerate() {
+                let mut q = *p;
+                q.arm.c_arm = c_arm;
+                let m = contact_margins(&q, kind, arm)?;
+                out[k][a][c] = if m.stable {
+                    m.pm_deg.unwrap_or(180.0)
+                } else {
+                    -180.0
+                };
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Weighted squared normalised residuals: (target, scale) per term, in the
+/// order of [`residuals`].
+pub const TERMS: [(&str, f64, f64); 15] = [
+    ("R1 L_O PM (arm farther from 45) [deg]", 45.0, 3.0),
+    ("R3 L_in_M PM rigid [deg]", 35.0, 3.0),
+    ("R3 torque bandwidth rigid [Hz]", 12.0, 1.0),
+    ("R3 L_o_M PM rigid [deg]", 32.0, 3.0),
+    ("R4 torque bandwidth none [Hz]", 12.0, 1.0),
+    ("R4 position bandwidth none [Hz]", 10.0, 1.0),
+    ("R4 position bandwidth rigid [Hz]", 4.0, 1.0),
+    ("R5 position bandwidth drop at Kp30 Kd2 [Hz]", 7.0, 1.0),
+    ("R5 L_in_theta PM drop at Kp30 Kd2 [deg]", 10.0, 2.0),
+    ("R6 L_in_theta PM rigid [deg]", 42.0, 3.0),
+    ("R6 L_in_theta PM none [deg]", 75.0, 3.0),
+    ("R6 position bandwidth rigid [Hz]", 5.0, 0.5),
+    ("R6 position bandwidth none [Hz]", 10.0, 1.0),
+    ("R6 L_o_theta PM (arm farther from 75) [deg]", 75.0, 5.0),
+    ("R3 L_in_M PM none [deg]", 35.0, 6.0),
+];
+
+fn farther(v: [f64; 2], t: f64) -> f64 {
+    if (v[0] - t).abs() >= (v[1] - t).abs() {
+        v[0]
+    } else {
+        v[1]
+    }
+}
+
+/// The reproduced values of [`TERMS`].
+#[must_use]
+pub fn residuals(m: &Metrics) -> [f64; 15] {
+    [
+        farther(m.pm_o, 45.0),
+        m.pm_in_m[1],
+        m.bw_torque[1],
+        m.pm_o_m[1],
+        m.bw_torque[0],
+        m.bw_pos[0],
+        m.bw_pos[1],
+        m.bw_pos_fig5[0] - m.bw_pos_fig5[1],
+        m.pm_in_theta_fig5[0] - m.pm_in_theta_fig5[1],
+        m.pm_in_theta[1],
+        m.pm_in_theta[0],
+        m.bw_pos[1],
+        m.bw_pos[0],
+        farther(m.pm_o_theta, 75.0),
+        m.pm_in_m[0],
+    ]
+}
+
+/// The calibration objective (module docs); `1e6` where the analysis
+/// fails.
+#[must_use]
+pub fn objective(p: &Params) -> f64 {
+    let Ok(m) = metrics(p, false) else {
+        return 1e6;
+    };
+    let mut j = 0.0;
+    for ((_, t, s), v) in TERMS.iter().zip(residuals(&m)) {
+        let r = if v.is_finite() { (v - t) / s } else { 30.0 };
+        j += r * r;
+    }
+    for (k, v) in m.bounds_violation.iter().enumerate() {
+        // (23) gets a lower weight: it is a sufficient condition only.
+        let w = if k == 1 { 10.0 } else { 100.0 };
+        j += w * (v + if *v > 0.0 { 0.05 } else { 0.0 });
+    }
+    if !m.gm_inf_in_m[0] || !m.gm_inf_in_m[1] {
+        j += 10.0;
+    }
+    if !m.continuous_stable {
+        j += 1000.0;
+    }
+    j += 100.0 * m.discrete_d0_unstable as f64;
+    j
+}
+
+/// Result of a search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Calibration {
+    /// The physical vector (order of [`DIMS`]).
+    pub x: [f64; 17],
+    /// The parameters.
+    pub params: Params,
+    /// The objective there.
+    pub objective: f64,
+    /// Objective evaluations used.
+    pub evaluations: usize,
+}
+
+/// Deterministic coordinate search from `x0` (module docs): each
+/// coordinate in turn tries `±step` in the unit (log-mapped) space, the
+/// step halves after a sweep without improvement; stops at `min_step` or
+/// `max_evals`.
+#[must_use]
+pub fn calibrate(base: &Params, x0: &[f64; 17], max_evals: usize, min_step: f64) -> Calibration {
+    let mut u = to_unit(x0);
+    let mut best = objective(&params_from(&from_unit(&u), base));
+    let mut evals = 1;
+    let mut step = 0.125;
+    while step >= min_step && evals < max_evals {
+        let mut improved = false;
+        for i in 0..17 {
+            for dir in [1.0, -1.0] {
+                let mut t = u;
+                t[i] = (t[i] + dir * step).clamp(0.0, 1.0);
+                if t[i] == u[i] {
+                    continue;
+                }
+                let j = objective(&params_from(&from_unit(&t), base));
+                evals += 1;
+                if j < best {
+                    best = j;
+                    u = t;
+                    improved = true;
+                    break;
+                }
+            }
+        }
+        if !improved {
+            step *= 0.5;
+        }
+    }
+    let x = from_unit(&u);
+    Calibration {
+        x,
+        params: params_from(&x, base),
+        objective: best,
+        evaluations: evals,
+    }
+}
+
+/// One row of the reproduction table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    /// `R1` … `R7`.
+    pub id: &'static str,
+    /// What the paper reports.
+    pub paper: String,
+    /// What this design gives.
+    pub reproduced: String,
+    /// All the row's claims hold within tolerance.
+    pub met: bool,
+    /// Why not (empty when met).
+    pub why_not: String,
+}
+
+fn near(v: f64, t: f64, tol: f64) -> bool {
+    (v - t).abs() <= tol
+}
+
+/// The reproduction table R1–R7 for `p` (continuous design; tolerances:
+/// PM ±3°, bandwidth ±1 Hz (±0.5 Hz for R6's 5 Hz), drops ±1.5 Hz / ±3°).
+pub fn targets(p: &Params) -> Result<Vec<Target>, AnalysisError> {
+    let m = metrics(p, true)?;
+    let c = contact_pms(p)?;
+    let mut out = Vec::new();
+    let mut row = |id, paper: &str, reproduced: String, fails: Vec<String>| {
+        out.push(Target {
+            id,
+            paper: paper.to_string(),
+            reproduced,
+            met: fails.is_empty(),
+            why_not: fails.join("; "),
+        });
+    };
+    let f1 = |v: f64| format!("{v:.1}");
+    // R1
+    let mut fails = Vec::new();
+    for (i, arm) in ["none", "rigid"].iter().enumerate() {
+        if !near(m.pm_o[i], 45.0, 3.0) {
+            fails.push(format!(
+                "L_O PM ({arm}) {:.1} deg off 45 by more than 3",
+                m.pm_o[i]
+            ));
+        }
+    }
+    row(
+        "R1",
+        "L_O PM 45 deg (T_f = 5 ms, D_f = 1)",
+        format!(
+            "L_O PM {} / {} deg (none / rigid)",
+            f1(m.pm_o[0]),
+            f1(m.pm_o[1])
+        ),
+        fails,
+    );
+    // R2: where the open-loop reference haptic function (10) leaves unity
+    // (first frequency with |H − 1| > 0.1 on a 0.1–50 Hz log grid).
+    let mut leave = f64::NAN;
+    for i in 0..=400 {
+        let hz = 0.1 * 500f64.powf(f64::from(i) / 400.0);
+        let t = super::closedloop::motor_side(p, Kind::OpenLoop, 2.0 * core::f64::consts::PI * hz)?;
+        if (t.haptic - nalgebra::Complex::new(1.0, 0.0)).norm() > 0.1 {
+            leave = hz;
+            break;
+        }
+    }
+    let mut fails = Vec::new();
+    if !(1.5..=3.0).contains(&leave) {
+        fails.push(format!("leaves unity at {leave:.2} Hz, not in 1.5..3 Hz"));
+    }
+    row(
+        "R2",
+        "open-loop reference haptic function (10) leaves unity above 2 Hz",
+        format!("|H - 1| > 0.1 from {leave:.2} Hz"),
+        fails,
+    );
+    // R3
+    let mut fails = Vec::new();
+    if !(m.gm_inf_in_m[0] && m.gm_inf_in_m[1]) {
+        fails.push("L_in_M has a finite gain margin".into());
+    }
+    if !near(m.pm_in_m[1], 35.0, 3.0) {
+        fails.push(format!("L_in_M PM {:.1} deg", m.pm_in_m[1]));
+    }
+    if !near(m.bw_torque[1], 12.0, 1.0) {
+        fails.push(format!("torque bandwidth {:.1} Hz", m.bw_torque[1]));
+    }
+    if !near(m.pm_o_m[1], 32.0, 3.0) {
+        fails.push(format!("L_o_M PM {:.1} deg", m.pm_o_m[1]));
+    }
+    if !m.bounds_hold[0] {
+        fails.push("(21) violated".into());
+    }
+    if !m.bounds_hold[1] {
+        fails.push("(23) violated (sufficient condition c_ref/b_s - b_s/J_w < omega_in)".into());
+    }
+    row(
+        "R3",
+        "L_in_M GM inf, PM 35 deg, bandwidth 12 Hz; L_o_M PM 32 deg; (21), (23) hold",
+        format!(
+            "L_in_M GM {}, PM {} / {} deg, bandwidth {} / {} Hz; L_o_M PM {} / {} deg; (21) {}, (23) {} (none / rigid)",
+            if m.gm_inf_in_m[0] && m.gm_inf_in_m[1] { "inf" } else { "finite" },
+            f1(m.pm_in_m[0]), f1(m.pm_in_m[1]), f1(m.bw_torque[0]), f1(m.bw_torque[1]),
+            f1(m.pm_o_m[0]), f1(m.pm_o_m[1]),
+            if m.bounds_hold[0] { "holds" } else { "violated" },
+            if m.bounds_hold[1] { "holds" } else { "violated" },
+        ),
+        fails,
+    );
+    // R4
+    let mut fails = Vec::new();
+    if !(near(m.bw_torque[0], 12.0, 1.0) && near(m.bw_torque[1], 12.0, 1.0)) {
+        fails.push("torque bandwidth not within 12 +- 1 Hz for both".into());
+    }
+    if !near(m.bw_pos[0], 10.0, 1.0) {
+        fails.push(format!(
+            "position bandwidth without arm {:.1} Hz",
+            m.bw_pos[0]
+        ));
+    }
+    if !near(m.bw_pos[1], 4.0, 1.0) {
+        fails.push(format!("position bandwidth with arm {:.1} Hz", m.bw_pos[1]));
+    }
+    row(
+        "R4",
+        "torque bandwidth ~12 Hz independent of J_arm; position 10 -> 4 Hz",
+        format!(
+            "torque {} -> {} Hz; position {} -> {} Hz (final gains, J_arm 0 -> {})",
+            f1(m.bw_torque[0]),
+            f1(m.bw_torque[1]),
+            f1(m.bw_pos[0]),
+            f1(m.bw_pos[1]),
+            p.arm.j_arm
+        ),
+        fails,
+    );
+    // R5
+    let dbw = m.bw_pos_fig5[0] - m.bw_pos_fig5[1];
+    let dpm = m.pm_in_theta_fig5[0] - m.pm_in_theta_fig5[1];
+    let mut fails = Vec::new();
+    if !near(dbw, 7.0, 1.5) {
+        fails.push(format!("bandwidth drop {dbw:.1} Hz"));
+    }
+    if !near(dpm, 10.0, 3.0) {
+        fails.push(format!("PM drop {dpm:.1} deg"));
+    }
+    row(
+        "R5",
+        "Kp=30, Kd=2: arm lowers bandwidth by 7 Hz and PM by 10 deg",
+        format!(
+            "bandwidth {} -> {} Hz (drop {dbw:.1}), PM {} -> {} deg (drop {dpm:.1})",
+            f1(m.bw_pos_fig5[0]),
+            f1(m.bw_pos_fig5[1]),
+            f1(m.pm_in_theta_fig5[0]),
+            f1(m.pm_in_theta_fig5[1])
+        ),
+        fails,
+    );
+    // R6
+    let mut fails = Vec::new();
+    if !near(m.pm_in_theta[1], 42.0, 3.0) {
+        fails.push(format!(
+            "L_in_theta PM with arm {:.1} deg",
+            m.pm_in_theta[1]
+        ));
+    }
+    if !near(m.pm_in_theta[0], 75.0, 3.0) {
+        fails.push(format!(
+            "L_in_theta PM without arm {:.1} deg",
+            m.pm_in_theta[0]
+        ));
+    }
+    if !near(m.bw_pos[1], 5.0, 0.5) {
+        fails.push(format!("bandwidth with arm {:.1} Hz", m.bw_pos[1]));
+    }
+    if !near(m.bw_pos[0], 10.0, 1.0) {
+        fails.push(format!("bandwidth without arm {:.1} Hz", m.bw_pos[0]));
+    }
+    for (i, arm) in ["none", "rigid"].iter().enumerate() {
+        if !near(m.pm_o_theta[i], 75.0, 5.0) {
+            fails.push(format!("L_o_theta PM ({arm}) {:.1} deg", m.pm_o_theta[i]));
+        }
+    }
+    if !m.bounds_hold[2] {
+        fails.push("(36) violated".into());
+    }
+    if !m.bounds_hold[3] {
+        fails.push("(38) violated".into());
+    }
+    let g = p.gains.position;
+    row(
+        "R6",
+        "final gains: L_in_theta PM 42 deg / 5 Hz with arm, 75 deg / 10 Hz without; L_o_theta PM 75 deg; (36), (38) hold",
+        format!(
+            "gains Kp {:.4} Kd {:.4} Ki {:.4} Kd2 {:.5}: L_in_theta PM {} / {} deg, bandwidth {} / {} Hz; L_o_theta PM {} / {} deg; (36) {}, (38) {} (none / rigid)",
+            g.kp, g.kd, g.ki, g.kd2,
+            f1(m.pm_in_theta[0]), f1(m.pm_in_theta[1]), f1(m.bw_pos[0]), f1(m.bw_pos[1]),
+            f1(m.pm_o_theta[0]), f1(m.pm_o_theta[1]),
+            if m.bounds_hold[2] { "holds" } else { "violated" },
+            if m.bounds_hold[3] { "holds" } else { "violated" },
+        ),
+        fails,
+    );
+    // R7
+    let mut fails = Vec::new();
+    let mut text = Vec::new();
+    for (k, kind) in ["torque", "position"].iter().enumerate() {
+        let minpm = c[k].iter().flatten().copied().fold(f64::INFINITY, f64::min);
+        if minpm <= 0.0 {
+            fails.push(format!("{kind}: L_d PM {minpm:.1} deg <= 0"));
+        }
+        let falls_c = (0..2).all(|a| c[k][a][4] < c[k][a][0]);
+        let falls_j = (0..5).all(|i| c[k][1][i] <= c[k][0][i]);
+        if !falls_c {
+            fails.push(format!("{kind}: PM does not fall with c_arm"));
+        }
+        if !falls_j {
+            fails.push(format!(
+                "{kind}: PM does not fall with J_arm at every c_arm"
+            ));
+        }
+        text.push(format!(
+            "{kind}: PM {}..{} deg (none), {}..{} deg (rigid) over c_arm 0..100",
+            f1(c[k][0][0]),
+            f1(c[k][0][4]),
+            f1(c[k][1][0]),
+            f1(c[k][1][4])
+        ));
+    }
+    row(
+        "R7",
+        "L_d PM > 0 over c_arm 0..100, falling with J_arm and c_arm",
+        text.join("; "),
+        fails,
+    );
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_map_round_trips() {
+        let x = vector_of(&Params::start(), 1.2, 2.5);
+        let y = from_unit(&to_unit(&x));
+        for i in 0..17 {
+            assert!((x[i] - y[i]).abs() < 1e-9 * x[i].abs(), "{i}");
+        }
+        let p = params_from(&x, &Params::start());
+        let s = Params::start();
+        for (a, b) in p.reference.den.iter().zip(s.reference.den) {
+            assert!((a - b).abs() < 1e-9 * b.abs());
+        }
+    }
+
+    #[test]
+    fn chugh2018_validates_and_every_discrete_d0_loop_is_stable() {
+        let p = Params::chugh2018();
+        p.validate().unwrap();
+        for arm in Arm::ALL {
+            for l in Loop::ALL {
+                assert!(stable(&p, l, arm, 0).unwrap(), "{l} {arm}");
+                let m = loop_margins(&p, &LoopSpec::new(l, arm, Domain::Continuous, 0)).unwrap();
+                assert!(m.stable, "{l} {arm} continuous");
+            }
+        }
+        // The preset is the search's point: the objective is small.
+        assert!(objective(&p) < 200.0, "{}", objective(&p));
+    }
+
+    /// Re-run the calibration (slow; `cargo test -p sbw-core --release
+    /// run_calibration -- --ignored --nocapture`) and print the numbers
+    /// `Params::chugh2018` holds.
+    #[test]
+    #[ignore = "slow: the calibration search"]
+    fn run_calibration() {
+        let s = Params::start();
+        let x0 = vector_of(&s, 1.2, 2.5);
+        let n: usize = std::env::var("CAL_EVALS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(20_000);
+        let c = calibrate(&s, &x0, n, 1.0 / 1024.0);
+        println!(
+            "objective {} after {} evaluations",
+            c.objective, c.evaluations
+        );
+        for (d, v) in DIMS.iter().zip(c.x) {
+            println!("{} = {v:.6e}", d.name);
+        }
+        let m = metrics(&c.params, true).unwrap();
+        for ((name, t, _), v) in TERMS.iter().zip(residuals(&m)) {
+            println!("{name}: target {t}, got {v:.3}");
+        }
+        println!("{m:#?}");
+    }
+}
