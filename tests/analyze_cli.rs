@@ -79,7 +79,7 @@ fn check_json(preset: &str) -> Value {
         assert!(b["value"].as_f64().is_some_and(|x| x > 0.0));
     }
     let t = v["targets"].as_array().unwrap();
-    for id in ["R1", "R2", "R3", "R4", "R5", "R6", "R7"] {
+    for id in ["R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8"] {
         let r = t
             .iter()
             .find(|r| r["id"] == id)

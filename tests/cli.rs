@@ -23,11 +23,36 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn demo_runs_on_defaults() {
-    let (code, out, err) = sbw(&["demo", "--duration", "2"]);
+fn demo_compares_the_three_controllers() {
+    let dir = std::env::temp_dir().join(format!("sbw-cli-demo-{}", std::process::id()));
+    let (code, out, err) = sbw(&[
+        "demo",
+        "--duration",
+        "10",
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "stderr: {err}");
-    assert!(out.contains("c_ref = 12.000"), "{out}");
-    assert!(out.contains("peak |M_tb|"), "{out}");
+    for row in ["open ", "torque ", "position "] {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(row))
+            .unwrap_or_else(|| panic!("no {row} row: {out}"));
+        // Every controller is bounded on the defaults and reports finite deviations.
+        assert!(line.contains(" yes "), "{line}");
+        assert!(!line.contains("NaN"), "{line}");
+    }
+    for c in ["open", "torque", "position"] {
+        let log = dir.join(format!("demo-{c}.mcap"));
+        assert!(
+            std::fs::metadata(&log)
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{}",
+            log.display()
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

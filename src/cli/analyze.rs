@@ -1,6 +1,6 @@
 //! `sbw analyze`: the margins/bandwidth table of every loop (arm none/rigid,
 //! continuous and discrete with 0 and 1 samples of delay), the reproduction
-//! table R1–R7, a JSON form (issue 4 §5 schema), a generated Markdown
+//! table R1–R8, a JSON form (issue 4 §5 schema), a generated Markdown
 //! report, and the sweeps of Figs. 4b, 4c, 5, 6 as CSV.
 
 use std::fmt::Write as _;

@@ -1,5 +1,5 @@
 //! Calibration of the plant, reference and gains to the paper's reported
-//! figures R1–R7 (SPEC §7, issue 4 §4), and the reproduction table.
+//! figures R1–R8 (SPEC §7, issue 4 §4), and the reproduction table.
 //!
 //! The paper publishes no parameters. [`metrics`] evaluates everything the
 //! targets talk about (continuous design, as the paper's analysis is
@@ -8,12 +8,17 @@
 //! weighted sum of squared normalised residuals
 //! `Σ ((value − target)/scale)²` over the targets of [`TERMS`], plus hinge
 //! penalties for the inequality targets (bounds (21), (23), (36), (38),
-//! positive contact margins) and `100` for every discrete loop (0 delay)
+//! positive contact margins), the R8 tracking ordering ([`tracking_rms`]:
+//! hinge penalties on `torque ≤ 0.7·open`, `position ≤ 0.9·open`,
+//! `torque ≤ position`) and `100` for every discrete loop (0 delay)
 //! that is unstable. [`calibrate`] minimises it with a deterministic
 //! coordinate (pattern) search over the vector of [`DIMS`], each mapped
 //! (log-scale) onto its SPEC §7 physical range, so every iterate is
 //! physical. The ignored test `run_calibration` re-runs the search from
-//! [`Params::start`] and prints the preset numbers (`Params::chugh2018`).
+//! [`Params::start`] and from [`R1R7_X`] (the R1–R7-only preset) and
+//! prints the better point. With the R8 term that point (objective 13.4)
+//! meets only R5 and R8 of the table, against R1, R3–R7 for the R1–R7-only
+//! preset, so `Params::chugh2018` keeps the latter (see its docs).
 //!
 //! [`targets`] produces the reproduction table (id, paper value,
 //! reproduced value, met, why not).
@@ -129,6 +134,28 @@ pub const DIMS: [Dim; 17] = [
         lo: 1e-5,
         hi: 0.1,
     },
+];
+
+/// The second starting point of the search: the earlier preset fitted to
+/// R1–R7 only (before the R8 term), in the order of [`DIMS`].
+pub const R1R7_X: [f64; 17] = [
+    3.501738e-2,
+    5.000000e-1,
+    9.008016e2,
+    5.000000e-1,
+    4.769580e-3,
+    1.837691e-1,
+    9.768152e-2,
+    1.066417e1,
+    2.304151e1,
+    1.0,
+    3.0,
+    9.267573e-1,
+    1.126107e2,
+    4.964613e1,
+    2.029913e0,
+    2.520942e2,
+    1.333521e-2,
 ];
 
 /// The reference mode parameters kept fixed: yaw ζ, pinion ζ, ζ_z.
@@ -367,7 +394,7 @@ pub fn metrics(p: &Params, with_d1: bool) -> Result<Metrics, AnalysisError> {
 }
 
 /// The contact margins of R7: `L_d` PM \[deg\] of the torque and the
-/// position controller over [`C_ARM_GRID`], `[kind][arm]\[c\]`.
+/// position controller over [`C_ARM_GRID`], `[kind][arm][c]`.
 pub fn contact_pms(p: &Params) -> Result<[[[f64; 5]; 2]; 2], AnalysisError> {
     let mut out = [[[0.0; 5]; 2]; 2];
     for (k, kind) in [Kind::Torque, Kind::Position].into_iter().enumerate() {
@@ -385,6 +412,56 @@ pub fn contact_pms(p: &Params) -> Result<[[[f64; 5]; 2]; 2], AnalysisError> {
         }
     }
     Ok(out)
+}
+
+/// Frequencies of the R8 tracking check: 2–10 Hz, log-spaced \[Hz\].
+pub const R8_HZ: (f64, f64, usize) = (2.0, 10.0, 17);
+
+/// R8 hinge ratios: `torque ≤ R8_TORQUE·open`, `position ≤
+/// R8_POSITION·open`, `torque ≤ position`.
+pub const R8_TORQUE: f64 = 0.7;
+/// See [`R8_TORQUE`].
+pub const R8_POSITION: f64 = 0.9;
+
+/// R8 (Fig. 6(b)): the RMS over [`R8_HZ`] of
+/// `|ln(H(jω)/(jω G_ref(jω)))|` where `H = ω_mot/M_tb` of the open loop,
+/// the torque and the position controller (continuous, rigid arm), i.e.
+/// the log deviation (magnitude and phase) of the motor speed response
+/// from the reference's; `[open, torque, position]`.
+pub fn tracking_rms(p: &Params) -> Result<[f64; 3], AnalysisError> {
+    let r = crate::reference::Reference::new(&p.reference)?;
+    let (lo, hi, n) = R8_HZ;
+    let omegas: Vec<f64> = (0..n)
+        .map(|i| 2.0 * core::f64::consts::PI * lo * (hi / lo).powf(i as f64 / (n - 1) as f64))
+        .collect();
+    let mut out = [0.0; 3];
+    for (k, kind) in [Kind::OpenLoop, Kind::Torque, Kind::Position]
+        .into_iter()
+        .enumerate()
+    {
+        let t = super::closedloop::tracking(p, kind, Arm::Rigid, Domain::Continuous, 0, &omegas)?;
+        let mut acc = 0.0;
+        for (tr, &w) in t.iter().zip(&omegas) {
+            let s = nalgebra::Complex::new(0.0, w);
+            let d = (tr.omega_per_m_tb / (s * r.g_ref(s))).ln().norm();
+            acc += d * d;
+        }
+        out[k] = (acc / n as f64).sqrt();
+    }
+    Ok(out)
+}
+
+/// The R8 hinge violation of [`tracking_rms`] (0 when the ordering holds
+/// with the margins [`R8_TORQUE`], [`R8_POSITION`]).
+#[must_use]
+pub fn r8_violation(t: [f64; 3]) -> f64 {
+    let [o, tq, ps] = t;
+    if !(o.is_finite() && tq.is_finite() && ps.is_finite()) {
+        return 1.0;
+    }
+    (tq / (R8_TORQUE * o) - 1.0).max(0.0)
+        + (ps / (R8_POSITION * o) - 1.0).max(0.0)
+        + (tq / ps - 1.0).max(0.0)
 }
 
 /// Weighted squared normalised residuals: (target, scale) per term, in the
@@ -437,10 +514,10 @@ pub fn residuals(m: &Metrics) -> [f64; 15] {
     ]
 }
 
-/// The calibration objective (module docs); `1e6` where the analysis
-/// fails.
+/// The R1–R7 part of the objective (residuals, bound hinges, GM,
+/// continuous and discrete stability); `1e6` where the analysis fails.
 #[must_use]
-pub fn objective(p: &Params) -> f64 {
+pub fn objective_r1_r7(p: &Params) -> f64 {
     let Ok(m) = metrics(p, false) else {
         return 1e6;
     };
@@ -462,6 +539,26 @@ pub fn objective(p: &Params) -> f64 {
     }
     j += 100.0 * m.discrete_d0_unstable as f64;
     j
+}
+
+/// The R8 penalty of [`objective`]: `100·(v + 0.05)` for a hinge
+/// violation `v > 0` of [`r8_violation`], `100` where it fails.
+#[must_use]
+pub fn r8_penalty(p: &Params) -> f64 {
+    match tracking_rms(p) {
+        Ok(t) => {
+            let v = r8_violation(t);
+            100.0 * (v + if v > 0.0 { 0.05 } else { 0.0 })
+        }
+        Err(_) => 100.0,
+    }
+}
+
+/// The calibration objective (module docs): [`objective_r1_r7`] plus
+/// [`r8_penalty`].
+#[must_use]
+pub fn objective(p: &Params) -> f64 {
+    objective_r1_r7(p) + r8_penalty(p)
 }
 
 /// Result of a search.
@@ -522,7 +619,7 @@ pub fn calibrate(base: &Params, x0: &[f64; 17], max_evals: usize, min_step: f64)
 /// One row of the reproduction table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Target {
-    /// `R1` … `R7`.
+    /// `R1` … `R8`.
     pub id: &'static str,
     /// What the paper reports.
     pub paper: String,
@@ -538,7 +635,7 @@ fn near(v: f64, t: f64, tol: f64) -> bool {
     (v - t).abs() <= tol
 }
 
-/// The reproduction table R1–R7 for `p` (continuous design; tolerances:
+/// The reproduction table R1–R8 for `p` (continuous design; tolerances:
 /// PM ±3°, bandwidth ±1 Hz (±0.5 Hz for R6's 5 Hz), drops ±1.5 Hz / ±3°).
 pub fn targets(p: &Params) -> Result<Vec<Target>, AnalysisError> {
     let m = metrics(p, true)?;
@@ -754,6 +851,24 @@ pub fn targets(p: &Params) -> Result<Vec<Target>, AnalysisError> {
         text.join("; "),
         fails,
     );
+    // R8
+    let t = tracking_rms(p)?;
+    let mut fails = Vec::new();
+    if !(t[0] > t[2] && t[2] > t[1]) {
+        fails.push("ordering open > position > torque does not hold".into());
+    }
+    row(
+        "R8",
+        "closed loop tracks the reference better than open loop, most in omega_mot above 2 Hz; torque best (Fig. 6)",
+        format!(
+            "RMS |ln(omega_mot/M_tb / (s G_ref))| over 2..10 Hz (rigid arm): open {:.3}, torque {:.3}, position {:.3} ({:.1} / {:.1} / {:.1} dB)",
+            t[0], t[1], t[2],
+            20.0 * t[0] / core::f64::consts::LN_10,
+            20.0 * t[1] / core::f64::consts::LN_10,
+            20.0 * t[2] / core::f64::consts::LN_10,
+        ),
+        fails,
+    );
     Ok(out)
 }
 
@@ -786,8 +901,9 @@ mod tests {
                 assert!(m.stable, "{l} {arm} continuous");
             }
         }
-        // The preset is the search's point: the objective is small.
-        assert!(objective(&p) < 200.0, "{}", objective(&p));
+        // The preset is the R1–R7 search's point: that objective is small
+        // (it misses R8, see `Params::chugh2018`).
+        assert!(objective_r1_r7(&p) < 200.0, "{}", objective_r1_r7(&p));
     }
 
     /// Re-run the calibration (slow; `cargo test -p sbw-core --release
@@ -802,7 +918,40 @@ mod tests {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(20_000);
-        let c = calibrate(&s, &x0, n, 1.0 / 1024.0);
+        // Restarts (step back to 0.125) from the previous optimum while
+        // they improve, `CAL_RESTARTS` at most (default 4).
+        let restarts: usize = std::env::var("CAL_RESTARTS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(4);
+        let mut c = calibrate(&s, &x0, n, 1.0 / 1024.0);
+        // Second start: the earlier R1–R7 preset; keep the better.
+        let c2 = calibrate(&s, &R1R7_X, n, 1.0 / 1024.0);
+        println!(
+            "from start: objective {}; from R1R7_X: objective {}",
+            c.objective, c2.objective
+        );
+        let evals = c.evaluations + c2.evaluations;
+        if c2.objective < c.objective {
+            c = c2;
+        }
+        c.evaluations = evals;
+        for _ in 0..restarts {
+            let d = calibrate(&s, &c.x, n, 1.0 / 1024.0);
+            let better = d.objective < c.objective - 1e-9;
+            let evals = c.evaluations + d.evaluations;
+            if better {
+                c = d;
+            }
+            c.evaluations = evals;
+            println!(
+                "restart: objective {} ({} evaluations in all)",
+                c.objective, c.evaluations
+            );
+            if !better {
+                break;
+            }
+        }
         println!(
             "objective {} after {} evaluations",
             c.objective, c.evaluations
@@ -814,6 +963,10 @@ mod tests {
         for ((name, t, _), v) in TERMS.iter().zip(residuals(&m)) {
             println!("{name}: target {t}, got {v:.3}");
         }
+        println!(
+            "R8 tracking RMS [open, torque, position] {:?}",
+            tracking_rms(&c.params).unwrap()
+        );
         println!("{m:#?}");
     }
 }

@@ -418,6 +418,18 @@ impl Params {
     /// --markdown docs/reproduction.md`). `c_arm`, `k_arm`, the reference
     /// damping ratios (yaw 0.5, pinion 0.35, ζ_z 0.6), `ω_f = 200`,
     /// `D_f = 1` and `T_s = 1 ms` are `start`'s.
+    ///
+    /// R8 (Fig. 6: closed loop tracks `ω_mot` better than open loop above
+    /// 2 Hz, torque best) is **not** met by this preset: the RMS log
+    /// deviation of `ω_mot/M_tb` from `s G_ref` over 2–10 Hz (rigid arm,
+    /// `calibrate::tracking_rms`) is open 0.355, torque 0.557, position
+    /// 0.528. The objective now carries an R8 hinge term (torque ≤ 0.7·open,
+    /// position ≤ 0.9·open, torque ≤ position); re-running the search with
+    /// it (2026-12-12, from `start` and from this preset, 6392 evaluations)
+    /// gives a point with objective 13.4 that meets R8 (open 0.776, torque
+    /// 0.543, position 0.547; `b_mot` at its 0.5 bound, `c_ref` 2.7 Nm/rad)
+    /// but only R5 and R8 of R1–R8, so this R1–R7 preset (6 of 8 met) is
+    /// kept.
     #[must_use]
     pub fn chugh2018() -> Self {
         let j_mot = 4.769580e-3;
