@@ -67,11 +67,10 @@ fn params_show_round_trips_through_check() {
 
 #[test]
 fn bad_parameter_file_names_file_and_field() {
-    let (_, text, _) = sbw(&["params", "show"]);
-    let path = temp_file(
-        "neg.toml",
-        &text.replace("j_mot = 0.0045", "j_mot = -0.0045"),
-    );
+    let (_, text, _) = sbw(&["params", "show", "--preset", "start"]);
+    let bad = text.replace("j_mot = 0.0045", "j_mot = -0.0045");
+    assert_ne!(bad, text, "the start preset's j_mot line moved");
+    let path = temp_file("neg.toml", &bad);
     let (code, _, err) = sbw(&["params", "check", path.to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(

@@ -39,7 +39,7 @@ pub struct AnalyzeArgs {
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Built-in preset name (default `start`).
+    /// Built-in preset name (default `chugh2018`).
     #[arg(long)]
     preset: Option<String>,
     /// Print JSON instead of the tables.
@@ -345,7 +345,7 @@ fn markdown(
     }
     let _ = writeln!(
         s,
-        "\nR2 is judged as: the first frequency where |H − 1| > 0.1 lies in 1.5–3 Hz. R2 was not in the calibration objective. R8 and R9 (simulation, identification) are not analysis targets.\n"
+        "\nR2 is judged on the magnitude of (10), as Fig. 6(c) plots it: the first frequency where |H| leaves 0 ± 1 dB lies in 2–3 Hz; R2 was not in the calibration objective. R8 is judged on the magnitude of ω_mot/M_tb against s·G_ref over the driver's excitation range 2–5 Hz (continuous design; `sbw demo` shows the same ordering in simulation); its phase and the 5–10 Hz band are listed but not judged. R9 (identification) is checked by `sbw identify`, not here.\n"
     );
     let _ = writeln!(s, "## Parameters\n");
     let (pl, ar, r, g) = (&p.plant, &p.arm, &p.reference, &p.gains);

@@ -20,7 +20,7 @@ use super::{load_params, Error};
 /// `sbw demo [--params FILE | --preset NAME] [--duration S] [--out-dir DIR]`
 #[derive(Args)]
 pub struct DemoArgs {
-    /// Built-in preset name (default `start`).
+    /// Built-in preset name (default `chugh2018`).
     #[arg(long)]
     preset: Option<String>,
     /// Parameter file (TOML).
@@ -37,12 +37,73 @@ pub struct DemoArgs {
     no_logs: bool,
 }
 
-fn fmt_dev(mag: f64, phase: f64) -> String {
-    if mag.is_nan() {
-        "     —       ".to_string()
+fn fmt_dev(b: &sim::BandDeviation) -> String {
+    if b.mag_db.is_nan() {
+        format!("{:>13}", "—")
     } else {
-        format!("{mag:4.2} dB {phase:4.1}°")
+        format!("{:4.2} dB {:4.1}°", b.mag_db, b.phase_deg)
     }
+}
+
+/// The comparison table, then R8's verdict computed from it.
+fn print_table(rows: &[(&str, sim::Metrics)]) {
+    for (title, pick) in [
+        (
+            "M_tb → ω_mot vs s·G_ref (Fig. 6b)",
+            (|m: &sim::Metrics| m.omega) as fn(&sim::Metrics) -> [sim::BandDeviation; 3],
+        ),
+        ("M_tb → θ_mot vs G_ref (Fig. 6a)", |m: &sim::Metrics| {
+            m.theta
+        }),
+    ] {
+        println!("{title}");
+        println!(
+            "{:<9} {:>7} | {:>13} {:>13} {:>13} | {:>9} {:>8} {:>6}",
+            "control", "bounded", "0.2–2 Hz", "2–5 Hz", "5–10 Hz", "RMS err", "peak", "sat"
+        );
+        println!(
+            "{:<9} {:>7} | {:>13} {:>13} {:>13} | {:>9} {:>8} {:>6}",
+            "", "", "", "", "", "[% ref]", "[Nm]", "[%]"
+        );
+        for (name, m) in rows {
+            let b = pick(m);
+            let bounded = m.finite && !m.faulted && m.saturation_fraction < 0.01;
+            println!(
+                "{:<9} {:>7} | {} {} {} | {:>9.1} {:>8.2} {:>6.2}",
+                name,
+                if bounded { "yes" } else { "NO" },
+                fmt_dev(&b[0]),
+                fmt_dev(&b[1]),
+                fmt_dev(&b[2]),
+                100.0 * m.rms_tracking_error / m.rms_reference,
+                m.peak_torque,
+                100.0 * m.saturation_fraction
+            );
+        }
+        println!();
+    }
+    println!(
+        "Deviations: RMS over the bins with coherence ≥ 0.95 (magnitude |dB|, phase degrees)."
+    );
+    println!("RMS err: θ_mot − G_ref·M_tb in the time domain, in % of the reference angle.");
+    // R8 on the simulated data: the ω_mot magnitude over the driver's
+    // excitation range above 2 Hz (the 2–5 Hz band).
+    let mag = |name: &str| {
+        rows.iter()
+            .find(|(n, _)| *n == name)
+            .map_or(f64::NAN, |(_, m)| m.omega[1].mag_db)
+    };
+    let (o, t, q) = (mag("open"), mag("torque"), mag("position"));
+    let holds = t < q && q < o;
+    println!();
+    println!(
+        "R8 (ω_mot, 2–5 Hz, magnitude): torque {t:.2} dB, position {q:.2} dB, open loop {o:.2} dB → {}",
+        if holds {
+            "closed loop tracks the reference better than open loop, torque control best"
+        } else {
+            "the paper's ordering (torque < position < open) does NOT hold on these parameters"
+        }
+    );
 }
 
 /// Run the demo.
@@ -69,25 +130,15 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
         args.params
             .as_ref()
             .map(|f| f.display().to_string())
-            .unwrap_or_else(|| format!("preset `{}`", args.preset.as_deref().unwrap_or("start")))
+            .unwrap_or_else(|| format!(
+                "preset `{}`",
+                args.preset
+                    .as_deref()
+                    .unwrap_or(sbw::core::params::DEFAULT_PRESET)
+            ))
     );
     println!();
-    println!(
-        "{:<9} {:>7} | {:^27} | {:^27} | {:>9} {:>8} {:>6}",
-        "", "", "M_tb → θ_mot vs G_ref", "M_tb → ω_mot vs s·G_ref", "RMS err", "peak", "sat"
-    );
-    println!(
-        "{:<9} {:>7} | {:>13} {:>13} | {:>13} {:>13} | {:>9} {:>8} {:>6}",
-        "control",
-        "bounded",
-        "0.2–2 Hz",
-        "2–10 Hz",
-        "0.2–2 Hz",
-        "2–10 Hz",
-        "[% ref]",
-        "[Nm]",
-        "[%]"
-    );
+    let mut rows = Vec::new();
     let mut logs = Vec::new();
     for controller in [
         ControllerArg::Open,
@@ -118,32 +169,6 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
         let periods = (args.duration / p.ts).round() as usize;
         let trace = run_loop(&mut loop_, periods, controller_name(controller));
         let m = sim::metrics(&trace, &p)?;
-        // Above 2 Hz: combine the 2–5 and 5–10 Hz bands (RMS over both).
-        let hi = |b: &[sim::BandDeviation; 3]| {
-            let n = (b[1].bins + b[2].bins).max(1) as f64;
-            let sq = |x: f64| if x.is_nan() { 0.0 } else { x * x };
-            (
-                ((sq(b[1].mag_db) * b[1].bins as f64 + sq(b[2].mag_db) * b[2].bins as f64) / n)
-                    .sqrt(),
-                ((sq(b[1].phase_deg) * b[1].bins as f64 + sq(b[2].phase_deg) * b[2].bins as f64)
-                    / n)
-                    .sqrt(),
-            )
-        };
-        let (th_hi, om_hi) = (hi(&m.theta), hi(&m.omega));
-        let bounded = m.finite && !m.faulted && m.saturation_fraction < 0.01;
-        println!(
-            "{:<9} {:>7} | {:>13} {:>13} | {:>13} {:>13} | {:>9.1} {:>8.2} {:>6.2}",
-            controller_name(controller),
-            if bounded { "yes" } else { "NO" },
-            fmt_dev(m.theta[0].mag_db, m.theta[0].phase_deg),
-            fmt_dev(th_hi.0, th_hi.1),
-            fmt_dev(m.omega[0].mag_db, m.omega[0].phase_deg),
-            fmt_dev(om_hi.0, om_hi.1),
-            100.0 * m.rms_tracking_error / m.rms_reference,
-            m.peak_torque,
-            100.0 * m.saturation_fraction
-        );
         if !args.no_logs {
             let path = args
                 .out_dir
@@ -159,12 +184,9 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
             write_log(&path, &trace, &meta)?;
             logs.push(path);
         }
+        rows.push((controller_name(controller), m));
     }
-    println!();
-    println!(
-        "Deviations are RMS over the bins with coherence ≥ 0.95 (magnitude |dB|, phase degrees);"
-    );
-    println!("RMS err is θ_mot − G_ref·M_tb in the time domain, in % of the reference angle.");
+    print_table(&rows);
     if !logs.is_empty() {
         println!();
         println!("logs (MCAP, open in Foxglove):");

@@ -10,13 +10,13 @@ use sbw::core::params::Params;
 /// A boxed error for command results.
 pub type Error = Box<dyn std::error::Error + Send + Sync>;
 
-/// Load `--params FILE` or the `--preset NAME` (default `start`).
+/// Load `--params FILE` or the `--preset NAME` (default `chugh2018`).
 pub fn load_params(file: Option<&std::path::Path>, preset: Option<&str>) -> Result<Params, Error> {
     match (file, preset) {
         (Some(_), Some(_)) => Err("give either --params or --preset, not both".into()),
         (Some(path), None) => Ok(Params::load(path)?),
         (None, name) => {
-            let name = name.unwrap_or("start");
+            let name = name.unwrap_or(sbw::core::params::DEFAULT_PRESET);
             Params::preset(name).ok_or_else(|| {
                 format!(
                     "unknown preset `{name}` (known: {})",

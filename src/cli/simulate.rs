@@ -110,7 +110,7 @@ pub struct SimulateArgs {
     /// Parameter file (TOML).
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Built-in preset (default `start`).
+    /// Built-in preset (default `chugh2018`).
     #[arg(long)]
     pub preset: Option<String>,
     /// Seed of the excitation and sensor noise.
