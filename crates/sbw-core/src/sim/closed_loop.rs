@@ -208,6 +208,7 @@ pub struct ClosedLoop<T: Real> {
     ts: f64,
     k: u64,
     pending: f64,
+    muted: bool,
 }
 
 impl<T: Real> ClosedLoop<T> {
@@ -250,6 +251,7 @@ impl<T: Real> ClosedLoop<T> {
             ts: p.ts,
             k: 0,
             pending: 0.0,
+            muted: false,
         })
     }
 
@@ -259,6 +261,14 @@ impl<T: Real> ClosedLoop<T> {
             Law::Haptic(h) => Some(h),
             _ => None,
         }
+    }
+
+    /// Silence the driver from the next period on: the excitation reads 0
+    /// (the driver's intent returns to centre and stays there, or the
+    /// external torque stops), so a run can end with a quiet tail in which
+    /// a stable loop comes to rest. Its random stream is left untouched.
+    pub fn mute_driver(&mut self) {
+        self.muted = true;
     }
 
     /// Switch the active haptic controller bumplessly at the current
@@ -288,7 +298,11 @@ impl<T: Real> ClosedLoop<T> {
         };
         let mut motor_excitation = 0.0;
         if let Law::Motor = self.law {
-            motor_excitation = self.driver.sample(t).0;
+            motor_excitation = if self.muted {
+                0.0
+            } else {
+                self.driver.sample(t).0
+            };
             out.excitation = motor_excitation;
         }
         let command = match &mut self.law {
@@ -324,7 +338,7 @@ impl<T: Real> ClosedLoop<T> {
 
         let dt = self.ts / f64::from(self.world.substeps());
         let config = self.config;
-        let wheel_driven = !matches!(self.law, Law::Motor);
+        let wheel_driven = !matches!(self.law, Law::Motor) && !self.muted;
         let driver = &mut self.driver;
         let mut first = WheelInput::default();
         let m_arm = self.world.step(applied, |i| {
