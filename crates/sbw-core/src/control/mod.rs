@@ -157,12 +157,11 @@ pub mod integrator;
 pub mod measurement;
 pub mod open_loop;
 pub mod position;
+mod stage;
 pub mod switch;
 pub mod torque;
 pub mod transfer;
 
-#[cfg(test)]
-mod sim;
 #[cfg(test)]
 mod tests;
 

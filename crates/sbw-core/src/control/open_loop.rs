@@ -14,7 +14,7 @@
 //! `G_ref⁻¹F` is the reference module's two-section state-variable cascade
 //! ([`crate::reference`]), robust in `f32` for its 1–3 Hz poles at 1 kHz.
 //! The open loop has no integrator, so a bumpless switch into it uses the
-//! decaying [`TransferOffset`].
+//! decaying [`TransferOffset`](super::TransferOffset).
 //!
 //! ```
 //! use sbw_core::control::{Controller, Limits, Measurement, OpenLoop};
@@ -31,9 +31,9 @@
 //! assert!((u - 1.2).abs() < 1e-4, "{u}");
 //! ```
 
-use super::actuator::{Actuator, Limits};
-use super::measurement::{Measurement, Plausibility, Signals};
-use super::transfer::TransferOffset;
+use super::actuator::Limits;
+use super::measurement::{Measurement, Signals};
+use super::stage::Stage;
 use super::{ControlError, Controller};
 use crate::params::Params;
 use crate::reference::{Reference, ReferenceFilter};
@@ -43,9 +43,8 @@ use crate::Real;
 #[derive(Clone, Copy, Debug)]
 pub struct OpenLoop<T: Real> {
     g_inv_f: ReferenceFilter<T>,
-    act: Actuator<T>,
-    check: Plausibility<T>,
-    offset: TransferOffset<T>,
+    /// Fault ramp, plausibility, actuator, transfer offset.
+    stage: Stage<T>,
     m_ref: T,
     error: T,
     /// The filter has seen every sample through the previous period while
@@ -58,13 +57,11 @@ impl<T: Real> OpenLoop<T> {
     /// rounded once to `T`).
     pub fn try_new(p: &Params, l: &Limits) -> Result<Self, ControlError> {
         p.validate()?;
-        let act = Actuator::new(l, p.ts)?;
+        let stage = Stage::new(l, p.ts)?;
         let (_, g_inv_f) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
         Ok(OpenLoop {
             g_inv_f,
-            act,
-            check: Plausibility::new(l),
-            offset: TransferOffset::new(l.transfer_tau, p.ts),
+            stage,
             m_ref: T::zero(),
             error: T::zero(),
             tracked: false,
@@ -75,33 +72,27 @@ impl<T: Real> OpenLoop<T> {
 impl<T: Real> Controller<T> for OpenLoop<T> {
     #[inline]
     fn step(&mut self, m: &Measurement<T>) -> T {
-        if self.act.fault().is_some() {
-            return self.act.ramp();
-        }
-        if let Err(f) = self.check.check(m) {
+        if let Some(u) = self.stage.guard(m) {
             // The bad sample never reaches the filter.
-            return self.act.trip(f);
+            return u;
         }
         self.tracked = false;
         // (9): θ_mot > 0 → M_tb,ref > 0 → M_mot > 0 resists by (2).
         self.m_ref = self.g_inv_f.process(m.theta_mot);
         self.error = self.m_ref - m.m_tb;
-        let u = self.act.apply(self.m_ref + self.offset.value());
-        self.offset.advance();
-        u
+        self.stage.emit(self.m_ref)
     }
 
     fn reset(&mut self) {
         self.g_inv_f.reset();
-        self.act.reset();
-        self.offset.reset();
+        self.stage.reset();
         self.m_ref = T::zero();
         self.error = T::zero();
         self.tracked = false;
     }
 
     fn track(&mut self, m: &Measurement<T>) {
-        if self.act.fault().is_some() || self.check.check(m).is_err() {
+        if !self.stage.may_track(m) {
             self.tracked = false;
             return;
         }
@@ -112,18 +103,12 @@ impl<T: Real> Controller<T> for OpenLoop<T> {
 
     fn signals(&self) -> Signals<T> {
         let z = T::zero();
-        self.act
-            .signals(self.m_ref, self.error, z, z, self.offset.value())
+        self.stage.signals(self.m_ref, self.error, z, z)
     }
 
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        self.act.preset(m_mot);
-        if self.act.fault().is_some() {
-            return;
-        }
-        if let Err(f) = self.check.check(m) {
-            // The next step() ramps from the handed-over command.
-            self.act.latch(f);
+        // A fault ramp, if any, continues from the handed-over command.
+        if !self.stage.hand_over(m, m_mot) {
             return;
         }
         if !self.tracked {
@@ -138,7 +123,7 @@ impl<T: Real> Controller<T> for OpenLoop<T> {
         };
         self.error = self.m_ref - m.m_tb;
         // No integrator: the whole difference goes into the decaying offset.
-        self.offset.set(self.act.command() - self.m_ref);
+        self.stage.set_offset(self.stage.command() - self.m_ref);
     }
 }
 

@@ -35,13 +35,13 @@
 //!   poles are far from `z = 1`); the SVF keeps one realisation for every
 //!   filter of the controllers.
 //! - The integral: forward Euler with conditional-integration anti-windup
-//!   ([`Integrator`]).
+//!   ([`Integrator`](super::Integrator)).
 //!
 //! With the default gains (`K_i,θ = 0`) there is no integrator: the static
 //! error is `e = M_mot/K_p,θ`, so the rendered static stiffness is
 //! `1/(1/c_ref + 1/K_p,θ)` (8.6 Nm/rad for c_ref = 12, K_p = 30), and a
 //! bumpless switch into this controller relies on the decaying
-//! [`TransferOffset`].
+//! [`TransferOffset`](super::TransferOffset).
 //!
 //! ```
 //! use sbw_core::control::{Controller, Limits, Measurement, PositionControl};
@@ -60,10 +60,9 @@
 //! assert!(u.abs() < 1e-3);
 //! ```
 
-use super::actuator::{Actuator, Limits};
-use super::integrator::Integrator;
-use super::measurement::{Measurement, Plausibility, Signals};
-use super::transfer::TransferOffset;
+use super::actuator::Limits;
+use super::measurement::{Measurement, Signals};
+use super::stage::{Pi, Stage};
 use super::{ControlError, Controller};
 use crate::filter::{BiquadCoeffs, Section, Svf};
 use crate::params::Params;
@@ -76,14 +75,11 @@ pub struct PositionControl<T: Real> {
     g_ref: ReferenceFilter<T>,
     /// `K_d F·s + K_d2 F·s²` as one section.
     deriv: Svf<T>,
-    kp: T,
-    int: Integrator<T>,
-    act: Actuator<T>,
-    check: Plausibility<T>,
-    /// Bumpless transfer: command offset \[Nm\] …
-    offset: TransferOffset<T>,
-    /// … and faded-in angle error \[rad\] (see [`TransferOffset`]).
-    e_offset: TransferOffset<T>,
+    /// `K_p,θ + K_i,θ/s` with anti-windup and the switch fade-in (the
+    /// faded-in error is the angle error \[rad\]).
+    pi: Pi<T>,
+    /// Fault ramp, plausibility, actuator, transfer offset.
+    stage: Stage<T>,
     theta_ref: T,
     error: T,
     d: T,
@@ -117,19 +113,15 @@ impl<T: Real> PositionControl<T> {
     /// rounded once to `T`); gains from `p.gains.position`.
     pub fn try_new(p: &Params, l: &Limits) -> Result<Self, ControlError> {
         p.validate()?;
-        let act = Actuator::new(l, p.ts)?;
+        let stage = Stage::new(l, p.ts)?;
         let (g_ref, _) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
         let deriv = Svf::new(&derivative_design(p)?)?;
         let g = p.gains.position;
         Ok(PositionControl {
             g_ref,
             deriv,
-            kp: T::of(g.kp),
-            int: Integrator::new(g.ki, p.ts, l.m_max),
-            act,
-            check: Plausibility::new(l),
-            offset: TransferOffset::new(l.transfer_tau, p.ts),
-            e_offset: TransferOffset::new(l.transfer_tau, p.ts),
+            pi: Pi::new(g.kp, g.ki, l, p.ts),
+            stage,
             theta_ref: T::zero(),
             error: T::zero(),
             d: T::zero(),
@@ -141,12 +133,8 @@ impl<T: Real> PositionControl<T> {
 impl<T: Real> Controller<T> for PositionControl<T> {
     #[inline]
     fn step(&mut self, m: &Measurement<T>) -> T {
-        if self.act.fault().is_some() {
-            return self.act.ramp();
-        }
-        if let Err(f) = self.check.check(m) {
-            // Neither the filters nor the integrator see the bad sample.
-            return self.act.trip(f);
+        if let Some(u) = self.stage.guard(m) {
+            return u;
         }
         self.tracked = false;
         self.theta_ref = self.g_ref.process(m.m_tb);
@@ -156,27 +144,17 @@ impl<T: Real> Controller<T> for PositionControl<T> {
         self.error = e;
         self.d = self.deriv.process(e);
         // After a switch the proportional and integral parts fade the error
-        // the law had at that moment in (e_off = 0 in normal operation); the
-        // derivative term acts on the true error (a constant offset has no
-        // derivative, its decay a small one).
-        let e_c = e - self.e_offset.value();
-        let raw = self.kp * e_c + self.int.value() + self.d + self.offset.value();
-        let u = self.act.apply(raw);
-        if self.act.fault().is_none() {
-            self.int.update(e_c, self.act.saturation());
-        }
-        self.offset.advance();
-        self.e_offset.advance();
-        u
+        // the law had at that moment in; the derivative term acts on the
+        // true error (a constant offset has no derivative, its decay a
+        // small one).
+        self.pi.step(&mut self.stage, e, self.d)
     }
 
     fn reset(&mut self) {
         self.g_ref.reset();
         self.deriv.reset();
-        self.int.reset();
-        self.act.reset();
-        self.offset.reset();
-        self.e_offset.reset();
+        self.pi.reset();
+        self.stage.reset();
         self.theta_ref = T::zero();
         self.error = T::zero();
         self.d = T::zero();
@@ -184,7 +162,7 @@ impl<T: Real> Controller<T> for PositionControl<T> {
     }
 
     fn track(&mut self, m: &Measurement<T>) {
-        if self.act.fault().is_some() || self.check.check(m).is_err() {
+        if !self.stage.may_track(m) {
             self.tracked = false;
             return;
         }
@@ -195,22 +173,12 @@ impl<T: Real> Controller<T> for PositionControl<T> {
     }
 
     fn signals(&self) -> Signals<T> {
-        self.act.signals(
-            self.theta_ref,
-            self.error,
-            self.int.value(),
-            self.d,
-            self.offset.value(),
-        )
+        self.stage
+            .signals(self.theta_ref, self.error, self.pi.integral(), self.d)
     }
 
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        self.act.preset(m_mot);
-        if self.act.fault().is_some() {
-            return;
-        }
-        if let Err(f) = self.check.check(m) {
-            self.act.latch(f);
+        if !self.stage.hand_over(m, m_mot) {
             return;
         }
         if !self.tracked {
@@ -234,20 +202,23 @@ impl<T: Real> Controller<T> for PositionControl<T> {
             let mut f = self.deriv;
             f.process(e)
         };
-        // Fade the present error in (the law starts from e − e_off = 0), so
-        // i + d = M_mot; what the integrator cannot hold (all of it for the
-        // default K_i,θ = 0, or beyond ±M_max) decays as the command offset.
-        self.e_offset.set(e);
-        let rest = self.int.set(self.act.command() - self.d);
-        self.offset.set(rest);
+        // i + d = M_mot: the integrator carries what the derivative term
+        // does not (all of it decays as the offset for the default
+        // K_i,θ = 0).
+        let held = self.stage.command() - self.d;
+        self.pi.load(&mut self.stage, e, held);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::sim::{self, Drive};
+    use crate::control::{Haptic, Kind};
+    use crate::driver::Excitation;
     use crate::filter::Df2t;
+    use crate::plant::Config;
+    use crate::sensor::Sensors;
+    use crate::sim::{self, ClosedLoop, Law, Options};
 
     #[test]
     fn reference_angle_is_g_ref_of_the_torque_and_the_sign_restores() {
@@ -275,16 +246,19 @@ mod tests {
         for ki in [0.0, 100.0] {
             let mut p = Params::start();
             p.gains.position.ki = ki;
-            let mut c = PositionControl::<f64>::try_new(&p, &Limits::default()).unwrap();
-            let tr = sim::run(
-                &mut c,
-                &p,
-                Drive::Rigid,
-                10_000,
-                |_| (2.0, 0.0),
-                |_, _, _| {},
-            );
-            let th = tr.theta[9999];
+            let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Position).unwrap();
+            let o = Options {
+                sensors: Sensors::ideal(),
+                ..Options::default()
+            };
+            let hold = Excitation::Step {
+                amplitude: 2.0,
+                t0: 0.0,
+            };
+            let mut cl = ClosedLoop::new(&p, Config::Rigid, Law::Haptic(h), hold, 0, o).unwrap();
+            let tr = sim::run(&mut cl, 10_000, |_, _| {}, |_, _| {});
+            let th = tr.column("measurement.theta_mot").unwrap()[9999];
+            let u = tr.column("command.m_mot").unwrap()[9999];
             let kp = p.gains.position.kp;
             let want = if ki > 0.0 {
                 2.0 / c_ref
@@ -292,7 +266,7 @@ mod tests {
                 2.0 * (1.0 / c_ref + 1.0 / kp)
             };
             assert!((th - want).abs() < 1e-5, "ki {ki}: {th} vs {want}");
-            assert!((tr.u[9999] - 2.0).abs() < 1e-5);
+            assert!((u - 2.0).abs() < 1e-5);
         }
     }
 

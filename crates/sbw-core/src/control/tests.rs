@@ -1,11 +1,15 @@
 //! Closed-loop tests of the three controllers against the plant (exact ZOH,
-//! 10× oversampled, f64) on the SPEC §7 start parameters.
+//! 10× oversampled, f64; ideal sensors) on the SPEC §7 start parameters,
+//! through the simulator [`crate::sim::ClosedLoop`].
 
 use std::println;
 use std::vec::Vec;
 
-use super::sim::{self, Drive, Trace};
 use super::*;
+use crate::driver::Excitation;
+use crate::plant::Config;
+use crate::sensor::Sensors;
+use crate::sim::{self, ClosedLoop, Law, Options};
 
 const TS: f64 = 1e-3;
 /// Length of the chirp runs \[s\] and the quiet tail after them \[s\].
@@ -31,14 +35,113 @@ fn periods(s: f64) -> usize {
     (s / TS).round() as usize
 }
 
+/// How the driver acts on the wheel in these tests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Drive {
+    /// Arm impedance (4) driven by `θ_s,req`.
+    Impedance,
+    /// Arm rigidly on the wheel, exogenous `M_arm`.
+    Rigid,
+}
+
+impl Drive {
+    fn config(self) -> Config {
+        match self {
+            Drive::Impedance => Config::Impedance,
+            Drive::Rigid => Config::Rigid,
+        }
+    }
+}
+
+/// What one closed-loop run recorded, per period.
+struct Trace {
+    u: Vec<f64>,
+    theta: Vec<f64>,
+    integrator: Vec<f64>,
+    saturated: Vec<bool>,
+    faulted: usize,
+}
+
+impl Trace {
+    fn max_abs(v: &[f64]) -> f64 {
+        v.iter().fold(0.0, |m, x| m.max(x.abs()))
+    }
+    fn max_step(v: &[f64]) -> f64 {
+        v.windows(2).fold(0.0, |m, w| m.max((w[1] - w[0]).abs()))
+    }
+}
+
+/// `‖a − b‖₂ / ‖b‖₂`.
+fn rel_rms(a: &[f64], b: &[f64]) -> f64 {
+    let (mut e, mut n) = (0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        e += (x - y) * (x - y);
+        n += y * y;
+    }
+    (e / n).sqrt()
+}
+
+/// `kind` in `T` with limits `l` against the plant, ideal sensors.
+fn closed_loop<T: Real>(
+    p: &Params,
+    l: &Limits,
+    kind: Kind,
+    drive: Drive,
+    ex: Excitation,
+) -> ClosedLoop<T> {
+    let h = Haptic::<T>::try_new(p, l, kind).unwrap();
+    let o = Options {
+        sensors: Sensors::ideal(),
+        limits: *l,
+        ..Options::default()
+    };
+    ClosedLoop::new(p, drive.config(), Law::Haptic(h), ex, 0, o).unwrap()
+}
+
+/// Run `n` periods; `each(k, loop)` before each (switch, inject, script).
+fn run<T: Real>(
+    cl: &mut ClosedLoop<T>,
+    n: usize,
+    each: impl FnMut(usize, &mut ClosedLoop<T>),
+) -> Trace {
+    let tr = sim::run(cl, n, each, |_, _| {});
+    let col = |name: &str| tr.column(name).unwrap().to_vec();
+    let fault = col("controller.fault");
+    Trace {
+        u: col("command.m_mot"),
+        theta: col("measurement.theta_mot"),
+        integrator: col("controller.integrator"),
+        saturated: col("controller.saturated")
+            .iter()
+            .map(|s| *s != 0.0)
+            .collect(),
+        faulted: fault.iter().filter(|f| **f != 0.0).count(),
+    }
+}
+
+fn mute_at<T: Real>(k: usize, at: usize, cl: &mut ClosedLoop<T>) {
+    if k == at {
+        cl.mute_driver();
+    }
+}
+
+fn haptic<T: Real>(cl: &mut ClosedLoop<T>) -> &mut Haptic<T> {
+    cl.haptic_mut().unwrap()
+}
+
 /// The chirp of the brief for each drive: θ_s,req 0.2 rad (Impedance) or
-/// M_arm 1 Nm (Rigid), 0.1 → 5 Hz over 60 s.
-fn driver(drive: Drive) -> impl Fn(f64) -> (f64, f64) {
-    let amp = match drive {
+/// M_arm 1 Nm (Rigid), 0.1 → 5 Hz over 60 s (then muted).
+fn chirp(drive: Drive) -> Excitation {
+    let amplitude = match drive {
         Drive::Impedance => 0.2,
         Drive::Rigid => 1.0,
     };
-    sim::test_chirp(amp, CHIRP_S)
+    Excitation::Chirp {
+        amplitude,
+        f0: 0.1,
+        f1: 5.0,
+        duration: CHIRP_S,
+    }
 }
 
 /// 60 s chirp + quiet tail, in f64 and in f32: stable, bounded, within the
@@ -46,13 +149,19 @@ fn driver(drive: Drive) -> impl Fn(f64) -> (f64, f64) {
 fn chirp_case(kind: Kind, drive: Drive, p: Params) {
     let l = Limits::default();
     let n = periods(CHIRP_S + TAIL_S);
-    let mut c64 = Haptic::<f64>::try_new(&p, &l, kind).unwrap();
-    let mut c32 = Haptic::<f32>::try_new(&p, &l, kind).unwrap();
-    let a = sim::run(&mut c64, &p, drive, n, driver(drive), |_, _, _| {});
-    let b = sim::run(&mut c32, &p, drive, n, driver(drive), |_, _, _| {});
     let n_chirp = periods(CHIRP_S);
+    let a = run(
+        &mut closed_loop::<f64>(&p, &l, kind, drive, chirp(drive)),
+        n,
+        |k, cl| mute_at(k, n_chirp, cl),
+    );
+    let b = run(
+        &mut closed_loop::<f32>(&p, &l, kind, drive, chirp(drive)),
+        n,
+        |k, cl| mute_at(k, n_chirp, cl),
+    );
     let tail = periods(CHIRP_S + TAIL_S - 1.0);
-    let rel = sim::rel_rms(&b.u[..n_chirp], &a.u[..n_chirp]);
+    let rel = rel_rms(&b.u[..n_chirp], &a.u[..n_chirp]);
     let sat = a.saturated.iter().filter(|s| **s).count();
     let u_max = Trace::max_abs(&a.u);
     let th_max = Trace::max_abs(&a.theta);
@@ -121,7 +230,12 @@ fn hard_steering_respects_saturation_quantisation_and_rate_limit() {
     let p = stable_params();
     let q = Limits::SENSO_QUANTUM;
     let n = periods(7.0);
-    let drv = |t: f64| sim::chirp(t, 1.0, 0.1, 5.0, 6.0);
+    let drv = Excitation::Chirp {
+        amplitude: 1.0,
+        f0: 0.1,
+        f1: 5.0,
+        duration: 6.0,
+    };
     let cases = [
         (Limits::default(), "saturation"),
         (
@@ -135,8 +249,12 @@ fn hard_steering_respects_saturation_quantisation_and_rate_limit() {
     ];
     for kind in Kind::ALL {
         for (l, what) in cases {
-            let mut c = Haptic::<f32>::try_new(&p, &l, kind).unwrap();
-            let tr = sim::run(&mut c, &p, Drive::Impedance, n, drv, |_, _, _| {});
+            let mut cl = closed_loop::<f32>(&p, &l, kind, Drive::Impedance, drv);
+            let tr = run(&mut cl, n, |k, cl| {
+                if k == periods(6.0) {
+                    cl.mute_driver();
+                }
+            });
             let sat = tr.saturated.iter().filter(|s| **s).count();
             let step = Trace::max_step(&tr.u);
             println!(
@@ -172,7 +290,10 @@ fn bad_measurements_fault_and_ramp_to_zero() {
     };
     let slope = l.fault_ramp_slope();
     // The driver leans on the wheel with 4 Nm: a sizeable command to ramp down.
-    let hold = |_t: f64| (4.0, 0.0);
+    let hold = Excitation::Step {
+        amplitude: 4.0,
+        t0: 0.0,
+    };
     let k0 = periods(2.0);
     type Corrupt = fn(&mut Measurement<f64>);
     let cases: [(Corrupt, Signal, FaultReason); 6] = [
@@ -202,16 +323,22 @@ fn bad_measurements_fault_and_ramp_to_zero() {
     let mut worst_ramp = 0.0f64;
     for kind in Kind::ALL {
         for (corrupt, signal, reason) in cases {
-            let mut c = Haptic::<f64>::try_new(&p, &l, kind).unwrap();
+            let mut cl = closed_loop::<f64>(&p, &l, kind, Drive::Rigid, hold);
             let mut i_at_fault = 0.0;
             let mut u0 = 0.0;
-            let tr = sim::run(&mut c, &p, Drive::Rigid, k0 + 500, hold, |k, c, m| {
+            let tr = run(&mut cl, k0 + 500, |k, cl| {
                 if k == k0 {
-                    u0 = c.signals().command;
-                    i_at_fault = c.signals().integrator;
-                    corrupt(m);
+                    let s = haptic(cl).signals();
+                    u0 = s.command;
+                    i_at_fault = s.integrator;
+                    // The true (ideal-sensor) reading with one field corrupted.
+                    let y = cl.plant_state();
+                    let mut m = Measurement::new(y.theta_mot, y.m_tb);
+                    corrupt(&mut m);
+                    cl.force_measurement(m.theta_mot, m.m_tb);
                 }
             });
+            let c = haptic(&mut cl);
             assert!(u0.abs() > 3.0, "{kind}: the command to ramp down is {u0}");
             let f = c.signals().fault.expect("fault latched");
             assert_eq!(f, Fault { signal, reason }, "{kind}");
@@ -257,11 +384,21 @@ fn bad_measurements_fault_and_ramp_to_zero() {
 #[test]
 fn anti_windup_after_forced_saturation_in_closed_loop() {
     let p = stable_params();
-    let shove = |t: f64| (if (2.0..2.3).contains(&t) { 10.0 } else { 3.0 }, 0.0);
+    // The arm holds 3 Nm, shoves with 10 Nm from 2.0 to 2.3 s, holds 3 Nm.
+    let arm = |m: f64| Excitation::Step {
+        amplitude: m,
+        t0: 0.0,
+    };
     let n = periods(8.0);
     let run = |l: Limits| {
-        let mut c = TorqueControl::<f64>::try_new(&p, &l).unwrap();
-        sim::run(&mut c, &p, Drive::Rigid, n, shove, |_, _, _| {})
+        let mut cl = closed_loop::<f64>(&p, &l, Kind::Torque, Drive::Rigid, arm(3.0));
+        run(&mut cl, n, |k, cl| {
+            if k == periods(2.0) {
+                cl.set_excitation(arm(10.0)).unwrap();
+            } else if k == periods(2.3) {
+                cl.set_excitation(arm(3.0)).unwrap();
+            }
+        })
     };
     let l = Limits::default();
     let tr = run(l);
@@ -359,9 +496,9 @@ fn bumpless_switch_in_steady_steering() {
             quantum,
             ..Limits::default()
         };
-        let drv = |t: f64| {
-            let w = 2.0 * core::f64::consts::PI * 0.25;
-            (0.3 * (w * t).sin(), 0.3 * w * (w * t).cos())
+        let drv = Excitation::Sine {
+            amplitude: 0.3,
+            hz: 0.25,
         };
         let ks = periods(4.3);
         // Quantised, the torque controller alone already steps by 2q now and
@@ -374,13 +511,13 @@ fn bumpless_switch_in_steady_steering() {
                 if from == to {
                     continue;
                 }
-                let mut c = Haptic::<f32>::try_new(&p, &l, from).unwrap();
-                let tr = sim::run(&mut c, &p, Drive::Impedance, ks + 1500, drv, |k, c, m| {
+                let mut cl = closed_loop::<f32>(&p, &l, from, Drive::Impedance, drv);
+                let tr = run(&mut cl, ks + 1500, |k, cl| {
                     if k == ks {
-                        c.switch_to(to, m).unwrap();
+                        assert!(cl.switch_to(to));
                     }
                 });
-                assert_eq!(c.active(), to);
+                assert_eq!(haptic(&mut cl).active(), to);
                 assert_eq!(tr.faulted, 0);
 
                 let before = Trace::max_step(&tr.u[ks - 1000..ks]);

@@ -14,7 +14,7 @@
 //!
 //! Discretisation: `G_ref⁻¹F` as in the open loop (state-variable cascade of
 //! the reference module); the integral by forward Euler with
-//! conditional-integration anti-windup ([`Integrator`]), so the discrete law
+//! conditional-integration anti-windup ([`Integrator`](super::Integrator)), so the discrete law
 //! is `u[k] = K_p e[k] + i[k]`, `i[k+1] = i[k] + K_i T_s e[k]`. Forward
 //! Euler also keeps the high-frequency gain of the law at `K_p` (backward
 //! Euler or trapezoidal integration would add `K_i T_s` or `K_i T_s/2` to
@@ -23,7 +23,7 @@
 //! A bumpless switch fades the error present at the switch in and loads
 //! the integrator with the handed-over command; only what exceeds `±M_max`
 //! (or everything, when `K_i,M = 0`) goes into the decaying command offset
-//! ([`TransferOffset`]).
+//! ([`TransferOffset`](super::TransferOffset)).
 //!
 //! ## Discrete stability with the start gains
 //!
@@ -57,10 +57,9 @@
 //! assert!((u1 - (-0.5 - 110.0 * 1e-3 * 0.5)).abs() < 1e-12);
 //! ```
 
-use super::actuator::{Actuator, Limits};
-use super::integrator::Integrator;
-use super::measurement::{Measurement, Plausibility, Signals};
-use super::transfer::TransferOffset;
+use super::actuator::Limits;
+use super::measurement::{Measurement, Signals};
+use super::stage::{Pi, Stage};
 use super::{ControlError, Controller};
 use crate::params::Params;
 use crate::reference::{Reference, ReferenceFilter};
@@ -70,14 +69,10 @@ use crate::Real;
 #[derive(Clone, Copy, Debug)]
 pub struct TorqueControl<T: Real> {
     g_inv_f: ReferenceFilter<T>,
-    kp: T,
-    int: Integrator<T>,
-    act: Actuator<T>,
-    check: Plausibility<T>,
-    /// Bumpless transfer: command offset \[Nm\] …
-    offset: TransferOffset<T>,
-    /// … and faded-in control error \[Nm\] (see [`TransferOffset`]).
-    e_offset: TransferOffset<T>,
+    /// `K_p,M + K_i,M/s` with anti-windup and the switch fade-in.
+    pi: Pi<T>,
+    /// Fault ramp, plausibility, actuator, transfer offset.
+    stage: Stage<T>,
     m_ref: T,
     error: T,
     /// The filter has seen every sample through the previous period while
@@ -90,17 +85,13 @@ impl<T: Real> TorqueControl<T> {
     /// rounded once to `T`); gains from `p.gains.torque`.
     pub fn try_new(p: &Params, l: &Limits) -> Result<Self, ControlError> {
         p.validate()?;
-        let act = Actuator::new(l, p.ts)?;
+        let stage = Stage::new(l, p.ts)?;
         let (_, g_inv_f) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
         let g = p.gains.torque;
         Ok(TorqueControl {
             g_inv_f,
-            kp: T::of(g.kp),
-            int: Integrator::new(g.ki, p.ts, l.m_max),
-            act,
-            check: Plausibility::new(l),
-            offset: TransferOffset::new(l.transfer_tau, p.ts),
-            e_offset: TransferOffset::new(l.transfer_tau, p.ts),
+            pi: Pi::new(g.kp, g.ki, l, p.ts),
+            stage,
             m_ref: T::zero(),
             error: T::zero(),
             tracked: false,
@@ -111,12 +102,8 @@ impl<T: Real> TorqueControl<T> {
 impl<T: Real> Controller<T> for TorqueControl<T> {
     #[inline]
     fn step(&mut self, m: &Measurement<T>) -> T {
-        if self.act.fault().is_some() {
-            return self.act.ramp();
-        }
-        if let Err(f) = self.check.check(m) {
-            // Neither the filter nor the integrator sees the bad sample.
-            return self.act.trip(f);
+        if let Some(u) = self.stage.guard(m) {
+            return u;
         }
         self.tracked = false;
         self.m_ref = self.g_inv_f.process(m.theta_mot);
@@ -124,33 +111,20 @@ impl<T: Real> Controller<T> for TorqueControl<T> {
         // more motor torque, which by (2) loads the torsion bar.
         let e = self.m_ref - m.m_tb;
         self.error = e;
-        // After a switch the error the new law had at that moment is faded
-        // in rather than applied at once (0 in normal operation).
-        let e_c = e - self.e_offset.value();
-        let u = self
-            .act
-            .apply(self.kp * e_c + self.int.value() + self.offset.value());
-        if self.act.fault().is_none() {
-            self.int.update(e_c, self.act.saturation());
-        }
-        self.offset.advance();
-        self.e_offset.advance();
-        u
+        self.pi.step(&mut self.stage, e, T::zero())
     }
 
     fn reset(&mut self) {
         self.g_inv_f.reset();
-        self.int.reset();
-        self.act.reset();
-        self.offset.reset();
-        self.e_offset.reset();
+        self.pi.reset();
+        self.stage.reset();
         self.m_ref = T::zero();
         self.error = T::zero();
         self.tracked = false;
     }
 
     fn track(&mut self, m: &Measurement<T>) {
-        if self.act.fault().is_some() || self.check.check(m).is_err() {
+        if !self.stage.may_track(m) {
             self.tracked = false;
             return;
         }
@@ -160,22 +134,12 @@ impl<T: Real> Controller<T> for TorqueControl<T> {
     }
 
     fn signals(&self) -> Signals<T> {
-        self.act.signals(
-            self.m_ref,
-            self.error,
-            self.int.value(),
-            T::zero(),
-            self.offset.value(),
-        )
+        self.stage
+            .signals(self.m_ref, self.error, self.pi.integral(), T::zero())
     }
 
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        self.act.preset(m_mot);
-        if self.act.fault().is_some() {
-            return;
-        }
-        if let Err(f) = self.check.check(m) {
-            self.act.latch(f);
+        if !self.stage.hand_over(m, m_mot) {
             return;
         }
         if !self.tracked {
@@ -188,19 +152,20 @@ impl<T: Real> Controller<T> for TorqueControl<T> {
         };
         let e = self.m_ref - m.m_tb;
         self.error = e;
-        // Fade the present error in (the law starts from e − e_off = 0) and
-        // load the integrator with M_mot; what it cannot hold (beyond ±M_max,
-        // or all of it when K_i,M = 0) decays as the command offset.
-        self.e_offset.set(e);
-        let rest = self.int.set(self.act.command());
-        self.offset.set(rest);
+        // The integrator takes the whole handed-over command.
+        let held = self.stage.command();
+        self.pi.load(&mut self.stage, e, held);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::sim::{self, Drive};
+    use crate::control::{Haptic, Kind};
+    use crate::driver::Excitation;
+    use crate::plant::Config;
+    use crate::sensor::Sensors;
+    use crate::sim::{self, ClosedLoop, Law, Options};
 
     #[test]
     fn sign_more_torque_when_the_bar_carries_too_little() {
@@ -217,14 +182,24 @@ mod tests {
         // Rigid arm holding 2 Nm (K_p,M = 0.7: see control::tests::stable_params).
         let mut p = Params::start();
         p.gains.torque.kp = 0.7;
-        let mut c = TorqueControl::<f64>::try_new(&p, &Limits::default()).unwrap();
-        let tr = sim::run(&mut c, &p, Drive::Rigid, 8000, |_| (2.0, 0.0), |_, _, _| {});
-        let s = c.signals();
-        let th = tr.theta[7999];
+        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Torque).unwrap();
+        let o = Options {
+            sensors: Sensors::ideal(),
+            ..Options::default()
+        };
+        let hold = Excitation::Step {
+            amplitude: 2.0,
+            t0: 0.0,
+        };
+        let mut cl = ClosedLoop::new(&p, Config::Rigid, Law::Haptic(h), hold, 0, o).unwrap();
+        let tr = sim::run(&mut cl, 8000, |_, _| {}, |_, _| {});
+        let s = cl.haptic_mut().unwrap().signals();
+        let th = tr.column("measurement.theta_mot").unwrap()[7999];
+        let u = tr.column("command.m_mot").unwrap()[7999];
         // M_tb → M_tb,ref = c_ref θ_mot, so θ_mot → M_tb/c_ref and M_mot → M_tb = 2 Nm.
         assert!(s.error.abs() < 1e-6, "e = {}", s.error);
         assert!((th - 2.0 / p.reference.c_ref()).abs() < 1e-6, "{th}");
-        assert!((tr.u[7999] - 2.0).abs() < 1e-6);
+        assert!((u - 2.0).abs() < 1e-6);
         assert!((s.integrator - 2.0).abs() < 1e-6); // the integral holds the torque
     }
 

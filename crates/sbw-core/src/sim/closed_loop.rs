@@ -209,6 +209,10 @@ pub struct ClosedLoop<T: Real> {
     k: u64,
     pending: f64,
     muted: bool,
+    /// A one-period replacement of the sensor reading (fault injection).
+    forced: Option<(f64, f64)>,
+    seed: u64,
+    driver_dt: f64,
 }
 
 impl<T: Real> ClosedLoop<T> {
@@ -252,6 +256,9 @@ impl<T: Real> ClosedLoop<T> {
             k: 0,
             pending: 0.0,
             muted: false,
+            forced: None,
+            seed,
+            driver_dt,
         })
     }
 
@@ -271,6 +278,28 @@ impl<T: Real> ClosedLoop<T> {
         self.muted = true;
     }
 
+    /// Change the manoeuvre from the next period on (a scripted sequence
+    /// such as hold, shove, hold): a new driver for `excitation` with the
+    /// run's seed, its time still the simulation time. Un-mutes the driver.
+    pub fn set_excitation(&mut self, excitation: Excitation) -> Result<(), SimError> {
+        self.driver = Driver::new(excitation, self.seed, self.driver_dt)?;
+        self.muted = false;
+        Ok(())
+    }
+
+    /// The true plant signals now (before the next period).
+    #[must_use]
+    pub fn plant_state(&self) -> PlantState {
+        self.world.state()
+    }
+
+    /// Replace the next period's sensor reading `(θ_mot, M_tb)` (SI units)
+    /// by the given values — NaN, out of range, a jump — to inject a
+    /// measurement fault; the plant is unaffected. Applies once.
+    pub fn force_measurement(&mut self, theta_mot: f64, m_tb: f64) {
+        self.forced = Some((theta_mot, m_tb));
+    }
+
     /// Switch the active haptic controller bumplessly at the current
     /// measurement; `false` when the law is not haptic or a fault is latched.
     pub fn switch_to(&mut self, kind: Kind) -> bool {
@@ -287,7 +316,9 @@ impl<T: Real> ClosedLoop<T> {
         let t = self.k as f64 * self.ts;
         self.k += 1;
         let s = self.world.state();
-        let (theta_meas, m_tb_meas) = self.sensors.measure(s.theta_mot, s.m_tb);
+        // Measured even when forced, so the sensor-noise stream stays aligned.
+        let measured = self.sensors.measure(s.theta_mot, s.m_tb);
+        let (theta_meas, m_tb_meas) = self.forced.take().unwrap_or(measured);
 
         let mut out = Sample {
             t,
