@@ -213,6 +213,7 @@ pub struct ClosedLoop<T: Real> {
     forced: Option<(f64, f64)>,
     seed: u64,
     driver_dt: f64,
+    params: Params,
 }
 
 impl<T: Real> ClosedLoop<T> {
@@ -259,6 +260,7 @@ impl<T: Real> ClosedLoop<T> {
             forced: None,
             seed,
             driver_dt,
+            params: *p,
         })
     }
 
@@ -285,6 +287,29 @@ impl<T: Real> ClosedLoop<T> {
         self.driver = Driver::new(excitation, self.seed, self.driver_dt)?;
         self.muted = false;
         Ok(())
+    }
+
+    /// A hands-on/off transition from the next period on: the plant
+    /// switches to `config` (re-discretised; `Law::Motor` keeps the wheel
+    /// side undriven) and keeps its state `[θ_s, ω_s, θ_mot, ω_mot]` — the
+    /// hand grabs the wheel at its present angle and rate, or lets go. The
+    /// driver is unchanged, and its value is read in the new
+    /// configuration's units (`θ_s,req` \[rad\] hands on with impedance, a
+    /// torque \[Nm\] otherwise), so a transition is usually paired with
+    /// [`ClosedLoop::set_excitation`] or [`ClosedLoop::mute_driver`].
+    pub fn set_config(&mut self, config: Config) -> Result<(), SimError> {
+        let x = self.world.x();
+        let mut world = World::new(&self.params, config, self.world.substeps())?;
+        world.set_x(x);
+        self.world = world;
+        self.config = config;
+        Ok(())
+    }
+
+    /// The configuration the plant is in.
+    #[must_use]
+    pub fn config(&self) -> Config {
+        self.config
     }
 
     /// The true plant signals now (before the next period).
@@ -415,6 +440,31 @@ mod tests {
         amplitude: 0.05,
         hz: 2.0,
     };
+
+    #[test]
+    fn a_hands_off_transition_keeps_the_state_and_frees_the_wheel() {
+        let p = Params::start();
+        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::OpenLoop).unwrap();
+        let mut sim = lp(Law::Haptic(h), Config::Impedance, SINE, Options::default());
+        for _ in 0..700 {
+            sim.step();
+        }
+        let before = sim.plant_state();
+        assert!(before.omega_s.abs() > 1e-3, "the wheel must be moving");
+        sim.set_config(Config::HandsOff).unwrap();
+        sim.mute_driver();
+        assert_eq!(sim.config(), Config::HandsOff);
+        assert_eq!(sim.plant_state(), before);
+        // Hands off, the arm's stiffness no longer acts: the wheel keeps
+        // turning the way it went for the next period.
+        let s = sim.step();
+        assert_eq!(s.m_arm, 0.0);
+        assert!((sim.plant_state().theta_s - before.theta_s) * before.omega_s > 0.0);
+        // And back: the impedance plant continues from the hands-off state.
+        let mid = sim.plant_state();
+        sim.set_config(Config::Impedance).unwrap();
+        assert_eq!(sim.plant_state(), mid);
+    }
 
     #[test]
     fn channel_table_counts_every_signal() {

@@ -57,6 +57,26 @@ impl World {
         })
     }
 
+    /// The plant state `[θ_s, ω_s, θ_mot, ω_mot]`.
+    #[must_use]
+    pub fn x(&self) -> [f64; 4] {
+        let x = match self {
+            World::HandsOff(w) | World::Rigid(w) => w.plant.x,
+            World::Impedance(w) => w.plant.x,
+        };
+        [x[0], x[1], x[2], x[3]]
+    }
+
+    /// Set the plant state `[θ_s, ω_s, θ_mot, ω_mot]` (every configuration
+    /// shares it, so a hands-on/off transition carries it over).
+    pub fn set_x(&mut self, x: [f64; 4]) {
+        let v = nalgebra::SVector::<f64, 4>::from(x);
+        match self {
+            World::HandsOff(w) | World::Rigid(w) => w.plant.x = v,
+            World::Impedance(w) => w.plant.x = v,
+        }
+    }
+
     /// Sub-steps per period.
     #[must_use]
     pub fn substeps(&self) -> u32 {
