@@ -288,7 +288,7 @@ fn soak(kind: Kind, seconds: f64) -> SoakFigures {
     };
     for k in 0..n + rest {
         if k % per == 0 && k > 0 {
-            let hands_on = (k / per) % 2 == 0 && k < n;
+            let hands_on = (k / per).is_multiple_of(2) && k < n;
             if hands_on {
                 cl.set_config(Config::Impedance).unwrap();
                 cl.set_excitation(noise).unwrap();
