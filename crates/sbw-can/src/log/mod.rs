@@ -18,6 +18,7 @@
 
 pub mod csv;
 pub mod mcap;
+pub mod read;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
