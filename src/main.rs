@@ -27,6 +27,8 @@ enum Command {
     Simulate(cli::simulate::SimulateArgs),
     /// Margins, bandwidths and the reproduction table; figure sweeps.
     Analyze(cli::analyze::AnalyzeArgs),
+    /// Identify J_mot, b_mot from a logged test (paper §II.C–D, Fig. 2).
+    Identify(cli::identify::IdentifyArgs),
     /// Show, check or write parameter sets.
     #[command(subcommand)]
     Params(cli::params::ParamsCommand),
@@ -37,6 +39,7 @@ fn main() -> ExitCode {
     let result = match args.command {
         Command::Analyze(a) => cli::analyze::run(&a),
         Command::Demo(a) => cli::demo::run(&a),
+        Command::Identify(a) => cli::identify::run(&a),
         Command::Params(c) => cli::params::run(&c),
         Command::Simulate(a) => cli::simulate::run(&a),
     };

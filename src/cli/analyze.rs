@@ -97,7 +97,7 @@ fn write(path: &Path, s: &str) -> Result<(), Error> {
 }
 
 /// `(controller, arm, domain, delay, hz)`.
-type Bw = (Controller, Arm, Domain, u32, Option<f64>);
+pub(crate) type Bw = (Controller, Arm, Domain, u32, Option<f64>);
 
 const SETTINGS: [(Domain, u32); 3] = [
     (Domain::Continuous, 0),
@@ -105,7 +105,7 @@ const SETTINGS: [(Domain, u32); 3] = [
     (Domain::Discrete, 1),
 ];
 
-fn bandwidths(p: &Params) -> Result<Vec<Bw>, Error> {
+pub(crate) fn bandwidths(p: &Params) -> Result<Vec<Bw>, Error> {
     let mut v = Vec::new();
     for c in [Controller::Torque, Controller::Position] {
         for arm in Arm::ALL {
@@ -134,7 +134,7 @@ fn setting(dom: Domain, d: u32) -> String {
     }
 }
 
-fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
+pub(crate) fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -231,7 +231,7 @@ fn list(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
+pub(crate) fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
     let (pl, ar, r, g) = (&p.plant, &p.arm, &p.reference, &p.gains);
     let mut s = String::from("{\n");
     let _ = writeln!(

@@ -2,6 +2,7 @@
 
 pub mod analyze;
 pub mod demo;
+pub mod identify;
 pub mod params;
 pub mod simulate;
 

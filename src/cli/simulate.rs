@@ -328,10 +328,21 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
             ("config", format!("{:?}", a.config).to_lowercase()),
             ("excitation", format!("{:?}", a.excitation).to_lowercase()),
             ("seed", a.seed.to_string()),
+            // What `sbw identify` needs to model the run: the transport
+            // delay of the command, and the known law of test (b) (6).
+            ("delay_samples", a.delay.to_string()),
+            ("oversampling", a.oversampling.to_string()),
+            ("quantise", a.quantise.to_string()),
+            ("torque_noise", a.torque_noise.to_string()),
             ("duration_s", a.duration.to_string()),
             ("params_toml", p.to_toml()),
             ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
         ];
+        let mut meta = meta.to_vec();
+        if a.controller == ControllerArg::Reference {
+            meta.push(("c_ref", a.c_ref.to_string()));
+            meta.push(("k_ref", a.k_ref.to_string()));
+        }
         write_log(out, &trace, &meta)?;
         println!("  log: {} ({} periods)", out.display(), trace.len());
     }

@@ -11,6 +11,7 @@
 //! | [`models`] | the models (5), (6) and the hands-off motor test, the held-input factor |
 //! | [`fit`](mod@fit) | weighted least squares on gain and phase, standard errors, 95 % intervals |
 //! | [`stats`] | Student-t quantiles for the intervals |
+//! | [`plan`] | the three tests as plans over logged channels (`sbw identify`) |
 //!
 //! ## Conventions
 //!
@@ -77,6 +78,7 @@ use core::fmt;
 pub mod fit;
 pub mod frf;
 pub mod models;
+pub mod plan;
 pub mod stats;
 pub mod welch;
 pub mod window;

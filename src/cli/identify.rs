@@ -1,0 +1,605 @@
+//! `sbw identify`: the feedback motor's `J_mot`, `b_mot` from a logged run
+//! of one of the paper's three tests (§II.C–D, Fig. 2): H1 with Welch
+//! spectra, the coherence gate (γ² ≥ 0.95 by default) and the weighted
+//! gain/phase fit of `sbw_core::sysid`, with 95 % confidence intervals.
+//!
+//! What each test needs from the log (an `sbw simulate` MCAP or CSV log, or
+//! a rig log with the same channels and metadata keys):
+//!
+//! | `--test` | channels | metadata |
+//! |---|---|---|
+//! | `passive` (a) | `/measurement.m_tb`, `/measurement.theta_mot` (`/command.m_mot` checked to be 0) | `controller = none` |
+//! | `reference` (b) | `/command.m_mot`, `/measurement.m_tb` | `controller = reference`, `c_ref`, `k_ref`, `delay_samples`, `params_toml` (k_tb) |
+//! | `motor` (c) | `/command.m_mot`, `/measurement.theta_mot` | `controller = motor`, `config = handsoff`, `delay_samples`, `params_toml` (wheel side) |
+//!
+//! A log without the `controller` key is checked on its data only; a log
+//! whose metadata say another test ran is refused. `--params`/`--preset`
+//! replace the log's parameters.
+//!
+//! `--retune` puts the identified `J_mot`, `b_mot` into the parameters and
+//! prints the margins/bandwidth table of `sbw analyze` for them
+//! ([`retune`] is where a gain design plugs in).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use sbw::can::log::read::{self, LogData};
+use sbw::core::analysis::calibrate;
+use sbw::core::analysis::margins::all_loop_margins;
+use sbw::core::params::Params;
+use sbw::core::sysid::plan::{Identified, MotorModel, Plan, Signal, TestKind};
+use sbw::core::sysid::{SysIdError, WheelSide};
+
+use super::{analyze, load_params, Error};
+
+/// The test of a log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TestArg {
+    /// (a) motor off, driver excitation: θ_mot/M_tb = 1/(J s² + b s) (5).
+    Passive,
+    /// (b) M_mot = c_ref θ_mot + k_ref ω_mot, driver excitation: M_tb/M_mot (6).
+    Reference,
+    /// (c) hands off, motor-torque excitation: θ_mot/M_mot = −1/(J s² + b s + Q).
+    Motor,
+}
+
+impl From<TestArg> for TestKind {
+    fn from(t: TestArg) -> Self {
+        match t {
+            TestArg::Passive => TestKind::Passive,
+            TestArg::Reference => TestKind::Reference,
+            TestArg::Motor => TestKind::Motor,
+        }
+    }
+}
+
+/// How test (c) is modelled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MotorModelArg {
+    /// Wheel side known from the parameters: J_mot, b_mot at every frequency.
+    Wheel,
+    /// The paper's −1/(J s² + b s) far below the torsion mode (J_mot + J_s,
+    /// b_mot + b_s; the known J_s, b_s are subtracted).
+    Lumped,
+}
+
+/// `sbw identify …`
+#[derive(Args, Debug)]
+pub struct IdentifyArgs {
+    /// Which of the paper's tests the log holds.
+    #[arg(long, value_enum)]
+    pub test: TestArg,
+    /// The log: MCAP (from `sbw simulate --out x.mcap` or a rig run) or CSV.
+    #[arg(long, value_name = "FILE")]
+    pub log: PathBuf,
+    /// Print JSON: j_mot, b_mot, j_mot_ci, b_mot_ci, bins_used, …
+    #[arg(long)]
+    pub json: bool,
+    /// Coherence gate: only bins with γ² at or above it are fitted.
+    #[arg(long, default_value_t = 0.95)]
+    pub coherence: f64,
+    /// Welch segment length [samples] (default 8192).
+    #[arg(long)]
+    pub nperseg: Option<usize>,
+    /// Lowest frequency fitted [Hz] (default: bin 20, 8 or 40 by test).
+    #[arg(long)]
+    pub f_min: Option<f64>,
+    /// Highest frequency fitted [Hz] (default 60, 30 for reference).
+    #[arg(long)]
+    pub f_max: Option<f64>,
+    /// Model of test (c).
+    #[arg(long, value_enum, default_value_t = MotorModelArg::Wheel)]
+    pub motor_model: MotorModelArg,
+    /// Put the identified J_mot, b_mot into the parameters and print the
+    /// loop margins and bandwidths.
+    #[arg(long)]
+    pub retune: bool,
+    /// Parameter file (TOML) instead of the log's parameters.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Built-in preset instead of the log's parameters.
+    #[arg(long)]
+    pub preset: Option<String>,
+}
+
+/// The metadata key naming the control law of a run.
+const CONTROLLER_KEY: &str = "controller";
+
+/// What the log's `controller` must say for each test, and how to make one.
+fn expected_controller(t: TestKind) -> (&'static str, &'static str) {
+    match t {
+        TestKind::Passive => ("none", "sbw simulate --controller none"),
+        TestKind::Reference => (
+            "reference",
+            "sbw simulate --controller reference --c-ref X --k-ref Y",
+        ),
+        TestKind::Motor => (
+            "motor",
+            "sbw simulate --controller motor --config hands-off",
+        ),
+    }
+}
+
+/// The log's parameters (`params_toml`), or `--params`/`--preset`.
+fn parameters(a: &IdentifyArgs, log: &LogData) -> Result<Option<Params>, Error> {
+    if a.params.is_some() || a.preset.is_some() {
+        return Ok(Some(load_params(a.params.as_deref(), a.preset.as_deref())?));
+    }
+    match log.metadata.get("params_toml") {
+        Some(text) => Params::from_toml(text).map(Some).map_err(|e| {
+            format!(
+                "{}: the log's parameters (params_toml) do not parse: {e}",
+                log.path.display()
+            )
+            .into()
+        }),
+        None => Ok(None),
+    }
+}
+
+fn meta_f64(log: &LogData, key: &str) -> Result<Option<f64>, Error> {
+    match log.metadata.get(key) {
+        None => Ok(None),
+        Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| {
+            format!(
+                "{}: metadata `{key}` = `{v}` is not a number",
+                log.path.display()
+            )
+            .into()
+        }),
+    }
+}
+
+/// The transport delay of the command (metadata `delay_samples`, 0 when
+/// absent).
+fn delay(log: &LogData) -> Result<u32, Error> {
+    match meta_f64(log, "delay_samples")? {
+        None => Ok(0),
+        Some(d) if d == 0.0 || d == 1.0 => Ok(d as u32),
+        Some(d) => Err(format!(
+            "{}: metadata delay_samples = {d}: only 0 or 1 periods are modelled",
+            log.path.display()
+        )
+        .into()),
+    }
+}
+
+/// A signal's samples, checked finite.
+fn samples<'a>(log: &'a LogData, s: Signal) -> Result<(&'a [f64], &'a [f64]), Error> {
+    let (t, v) = log.signal(s.topic, s.field)?;
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(format!(
+            "{}: channel {} has a non-finite value (NaN or infinite) at sample {i} \
+             (t = {:.3} s); identification needs every sample",
+            log.path.display(),
+            s.channel(),
+            t[i]
+        )
+        .into());
+    }
+    Ok((t, v))
+}
+
+/// The sampling rate of `t` \[Hz\], after checking it is uniform (no dropped
+/// or repeated samples: the spectra assume equal spacing).
+fn sample_rate(path: &Path, channel: &str, t: &[f64]) -> Result<f64, Error> {
+    if t.len() < 2 {
+        return Err(format!(
+            "{}: channel {channel} has {} sample(s): too short to identify",
+            path.display(),
+            t.len()
+        )
+        .into());
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if !(dt > 0.0) {
+        return Err(format!("{}: channel {channel} has no time span", path.display()).into());
+    }
+    for (k, w) in t.windows(2).enumerate() {
+        let d = w[1] - w[0];
+        if (d - dt).abs() > 0.25 * dt {
+            return Err(format!(
+                "{}: channel {channel} is not uniformly sampled: step {d:.6} s at sample {k} \
+                 (t = {:.3} s) against the mean {dt:.6} s (dropped or repeated samples)",
+                path.display(),
+                w[0]
+            )
+            .into());
+        }
+    }
+    Ok(1.0 / dt)
+}
+
+/// Refuse a log recorded for another test: by its metadata when it has
+/// them, by its data otherwise (and in addition).
+fn check_test(kind: TestKind, log: &LogData) -> Result<Vec<String>, Error> {
+    let mut notes = Vec::new();
+    let path = log.path.display();
+    let (want, how) = expected_controller(kind);
+    match log.metadata.get(CONTROLLER_KEY) {
+        Some(c) if c != want => {
+            return Err(format!(
+                "{path}: wrong test for this log: --test {kind} needs a run with controller \
+                 `{want}` (`{how}`), but the log's controller is `{c}`"
+            )
+            .into());
+        }
+        Some(_) => {}
+        None => notes.push(format!(
+            "the log has no `{CONTROLLER_KEY}` metadata: assuming a {kind} test ({how})"
+        )),
+    }
+    if kind == TestKind::Motor {
+        if let Some(c) = log.metadata.get("config") {
+            if c != "handsoff" {
+                return Err(format!(
+                    "{path}: wrong test for this log: --test motor is the hands-off test, \
+                     but the log's plant configuration is `{c}`"
+                )
+                .into());
+            }
+        }
+    }
+    let cmd = log.signal(Signal::M_MOT.topic, Signal::M_MOT.field).ok();
+    let peak = cmd.map(|(_, v)| v.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    match (kind, peak) {
+        (TestKind::Passive, Some(p)) if p > 0.0 => {
+            return Err(format!(
+                "{path}: wrong test for this log: --test passive needs M_mot = 0, but the \
+                 motor was active (|/command.m_mot| up to {p:.3} Nm)"
+            )
+            .into());
+        }
+        (TestKind::Reference | TestKind::Motor, Some(p)) if p == 0.0 => {
+            return Err(format!(
+                "{path}: the input /command.m_mot is zero throughout: the motor did not act, \
+                 nothing to identify for --test {kind}"
+            )
+            .into());
+        }
+        _ => {}
+    }
+    Ok(notes)
+}
+
+/// Refuse a run whose command the drive clipped (the models are linear).
+fn check_saturation(log: &LogData, delay: u32) -> Result<(), Error> {
+    let (Ok((_, cmd)), Ok((_, applied))) = (
+        log.signal("/command", "m_mot"),
+        log.signal("/command", "m_mot_applied"),
+    ) else {
+        return Ok(());
+    };
+    let d = delay as usize;
+    let clipped = applied
+        .iter()
+        .skip(d)
+        .zip(cmd)
+        .filter(|(a, c)| (**a - **c).abs() > 1e-9 * (1.0 + c.abs()))
+        .count();
+    if clipped > 0 {
+        let peak = applied.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        return Err(format!(
+            "{}: the drive limited the motor torque in {clipped} periods (at {peak:.2} Nm): \
+             the linear model does not hold; lower the excitation amplitude",
+            log.path.display()
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// Build the plan of the test from the log and the arguments.
+fn plan(a: &IdentifyArgs, log: &LogData, params: Option<&Params>, fs: f64) -> Result<Plan, Error> {
+    let path = log.path.display();
+    let kind = TestKind::from(a.test);
+    let need_params = |what: &str| -> Result<&Params, Error> {
+        params.ok_or_else(|| {
+            format!(
+                "{path}: the log carries no parameters (params_toml) and --test {kind} needs \
+                 {what}: give --params FILE or --preset NAME"
+            )
+            .into()
+        })
+    };
+    let mut plan = match kind {
+        TestKind::Passive => Plan::passive(fs),
+        TestKind::Reference => {
+            let get = |key: &str| -> Result<f64, Error> {
+                meta_f64(log, key)?.ok_or_else(|| {
+                    format!(
+                        "{path}: --test reference needs the known law's {key} from the log's \
+                         metadata (`{key}`), which this log does not have"
+                    )
+                    .into()
+                })
+            };
+            let (c_ref, k_ref) = (get("c_ref")?, get("k_ref")?);
+            let k_tb = need_params("the torsion-bar damping k_tb")?.plant.k_tb;
+            Plan::reference(fs, c_ref, k_ref, k_tb, delay(log)?)
+        }
+        TestKind::Motor => {
+            let p = need_params("the wheel side (J_s, b_s, c_tb, k_tb)")?;
+            let how = match a.motor_model {
+                MotorModelArg::Wheel => MotorModel::Wheel,
+                MotorModelArg::Lumped => MotorModel::Lumped,
+            };
+            Plan::motor(fs, WheelSide::from_plant(&p.plant), delay(log)?, how)
+        }
+    };
+    if let Some(n) = a.nperseg {
+        if n < 16 {
+            return Err(format!("--nperseg must be at least 16, got {n}").into());
+        }
+        plan = plan.with_nperseg(n);
+    }
+    if !(0.0..=1.0).contains(&a.coherence) {
+        return Err(format!("--coherence must be in [0, 1], got {}", a.coherence).into());
+    }
+    plan = plan.with_coherence(a.coherence);
+    let (lo, hi) = (
+        a.f_min.unwrap_or(plan.options.f_min),
+        a.f_max.unwrap_or(plan.options.f_max),
+    );
+    if !(lo >= 0.0 && hi > lo && hi.is_finite()) {
+        return Err(format!("need 0 <= --f-min < --f-max, got {lo} and {hi} Hz").into());
+    }
+    Ok(plan.with_band(lo, hi))
+}
+
+/// Turn a sysid error into a message that says what to do.
+fn explain(e: SysIdError, plan: &Plan, n: usize, log: &Path) -> Error {
+    let log = log.display();
+    match e {
+        SysIdError::TooShort { len, nperseg } => format!(
+            "{log}: log too short: {len} samples ({:.1} s) but one Welch segment needs \
+             nperseg = {nperseg}; record a longer run or give a smaller --nperseg",
+            len as f64 / plan.welch.fs
+        )
+        .into(),
+        SysIdError::TooFewBins {
+            passed,
+            required,
+            threshold,
+        } => format!(
+            "{log}: excitation too weak to identify: only {passed} frequency bins in \
+             {:.2}–{:.2} Hz have coherence >= {threshold} (need {required}); excite harder or \
+             over a wider band, record longer, or lower --coherence",
+            plan.options.f_min, plan.options.f_max
+        )
+        .into(),
+        other => format!("{log}: identification failed ({n} samples): {other}").into(),
+    }
+}
+
+/// Where a gain design plugs in: the parameters with the identified plant,
+/// turned into the parameters to analyse. Today the gains are kept (the
+/// margins show what the identified plant does to the current design);
+/// with `sbw tune` this becomes one line, e.g. `super::tune::design(p)`.
+fn retune(p: Params) -> Result<Params, Error> {
+    Ok(p)
+}
+
+/// Run `sbw identify`.
+pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
+    let log = read::read(&a.log)?;
+    let kind = TestKind::from(a.test);
+    let notes = check_test(kind, &log)?;
+    let params = parameters(a, &log)?;
+    // The channels: input and output of the test, sampled together.
+    let probe = plan(a, &log, params.as_ref(), 1000.0)?;
+    let (tu, u) = samples(&log, probe.input)?;
+    let (ty, y) = samples(&log, probe.output)?;
+    if tu.len() != ty.len() || tu.iter().zip(ty).any(|(p, q)| (p - q).abs() > 1e-7) {
+        return Err(format!(
+            "{}: {} and {} are not sampled at the same instants ({} and {} samples)",
+            log.path.display(),
+            probe.input.channel(),
+            probe.output.channel(),
+            tu.len(),
+            ty.len()
+        )
+        .into());
+    }
+    let fs = sample_rate(&log.path, &probe.input.channel(), tu)?;
+    let plan = plan(a, &log, params.as_ref(), fs)?;
+    if matches!(kind, TestKind::Reference | TestKind::Motor) {
+        check_saturation(&log, delay(&log)?)?;
+    }
+    let id = plan
+        .identify(u, y)
+        .map_err(|e| explain(e, &plan, u.len(), &log.path))?;
+
+    let retuned = if a.retune {
+        let mut p = params.ok_or_else(|| {
+            format!(
+                "{}: --retune needs the plant and gains: the log carries no parameters \
+                 (params_toml); give --params FILE or --preset NAME",
+                log.path.display()
+            )
+        })?;
+        p.plant.j_mot = id.j_mot.value;
+        p.plant.b_mot = id.b_mot.value;
+        p.validate().map_err(|e| {
+            format!("the identified J_mot, b_mot do not make valid parameters: {e}")
+        })?;
+        Some(retune(p)?)
+    } else {
+        None
+    };
+
+    if a.json {
+        let mut s = json(&plan, &id, u.len(), params.as_ref());
+        if let Some(p) = &retuned {
+            let loops = all_loop_margins(p)?;
+            let bws = analyze::bandwidths(p)?;
+            let targets = calibrate::targets(p)?;
+            s.pop(); // the closing brace
+            let _ = write!(
+                s,
+                ",\"retune\":{}}}",
+                analyze::json(p, &loops, &bws, &targets)
+            );
+        }
+        println!("{s}");
+    } else {
+        for n in &notes {
+            eprintln!("note: {n}");
+        }
+        print!("{}", text(&plan, &id, &log, u.len(), params.as_ref()));
+        if let Some(p) = &retuned {
+            println!();
+            println!(
+                "retune: identified J_mot = {:.5e}, b_mot = {:.5e} in the parameters, gains kept",
+                p.plant.j_mot, p.plant.b_mot
+            );
+            let loops = all_loop_margins(p)?;
+            let bws = analyze::bandwidths(p)?;
+            let targets = calibrate::targets(p)?;
+            print!("{}", analyze::text(&loops, &bws, &targets));
+        }
+    }
+    Ok(())
+}
+
+fn model_name(plan: &Plan) -> &'static str {
+    use sbw::core::sysid::Test;
+    match plan.model.test {
+        Test::Passive => "(5) theta_mot/M_tb = 1/(J s^2 + b s)",
+        Test::Reference(_) => {
+            "(6) M_tb/M_mot = 1 + (J s^2 + b s)/(k_ref s + c_ref), sampled-law terms"
+        }
+        Test::MotorLumped => "theta_mot/M_mot = -1/(J s^2 + b s) (lumped: J_mot + J_s)",
+        Test::MotorWithWheel(_) => "theta_mot/M_mot = -1/(J s^2 + b s + Q(s)), wheel side known",
+    }
+}
+
+fn rel(e: &sbw::core::sysid::Estimate) -> f64 {
+    100.0 * (e.ci95[1] - e.ci95[0]) / 2.0 / e.value.abs()
+}
+
+fn text(plan: &Plan, id: &Identified, log: &LogData, n: usize, p: Option<&Params>) -> String {
+    let mut s = String::new();
+    let f = &id.fit;
+    let in_band = id
+        .frf
+        .freqs
+        .iter()
+        .filter(|&&x| x > 0.0 && x >= plan.options.f_min && x <= plan.options.f_max)
+        .count();
+    let _ = writeln!(
+        s,
+        "identify: test {} on {} ({n} samples, {:.1} s at {:.0} Hz)",
+        plan.kind,
+        log.path.display(),
+        n as f64 / plan.welch.fs,
+        plan.welch.fs
+    );
+    let _ = writeln!(
+        s,
+        "  {} -> {}, model {}",
+        plan.input.channel(),
+        plan.output.channel(),
+        model_name(plan)
+    );
+    let _ = writeln!(
+        s,
+        "  Welch: Hann, nperseg {} ({:.3} Hz bins), 50 % overlap, {} segments",
+        plan.welch.nperseg,
+        plan.welch.fs / plan.welch.nperseg as f64,
+        id.frf.segments
+    );
+    let _ = writeln!(
+        s,
+        "  coherence gate {} in {:.2}-{:.2} Hz: {} of {in_band} bins kept",
+        plan.options.coherence_min, plan.options.f_min, plan.options.f_max, f.bins_used
+    );
+    let _ = writeln!(
+        s,
+        "  J_mot = {:.5e} kg m^2   95 % CI [{:.5e}, {:.5e}] (+-{:.2} %)",
+        id.j_mot.value,
+        id.j_mot.ci95[0],
+        id.j_mot.ci95[1],
+        rel(&id.j_mot)
+    );
+    let _ = writeln!(
+        s,
+        "  b_mot = {:.5e} Nms/rad  95 % CI [{:.5e}, {:.5e}] (+-{:.2} %)",
+        id.b_mot.value,
+        id.b_mot.ci95[0],
+        id.b_mot.ci95[1],
+        rel(&id.b_mot)
+    );
+    let _ = writeln!(
+        s,
+        "  fit residuals: RMS gain {:.3} dB, RMS phase {:.3} deg; sigma^2 {:.3e}, {} Gauss-Newton iterations, t95 {:.3} (nu {:.0})",
+        f.rms_log_gain * 20.0 / core::f64::consts::LN_10,
+        f.rms_phase.to_degrees(),
+        f.sigma2,
+        f.iterations,
+        f.t95,
+        f.dof
+    );
+    if let Some(p) = p {
+        let _ = writeln!(
+            s,
+            "  parameters of the log: J_mot = {:.5e} ({:+.2} %), b_mot = {:.5e} ({:+.2} %)",
+            p.plant.j_mot,
+            100.0 * (id.j_mot.value / p.plant.j_mot - 1.0),
+            p.plant.b_mot,
+            100.0 * (id.b_mot.value / p.plant.b_mot - 1.0)
+        );
+    }
+    s
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:e}")
+    } else {
+        "null".into()
+    }
+}
+
+fn json(plan: &Plan, id: &Identified, n: usize, p: Option<&Params>) -> String {
+    let f = &id.fit;
+    let mut s = format!(
+        "{{\"j_mot\":{},\"b_mot\":{},\"j_mot_ci\":[{},{}],\"b_mot_ci\":[{},{}],\"bins_used\":{}",
+        num(id.j_mot.value),
+        num(id.b_mot.value),
+        num(id.j_mot.ci95[0]),
+        num(id.j_mot.ci95[1]),
+        num(id.b_mot.ci95[0]),
+        num(id.b_mot.ci95[1]),
+        f.bins_used
+    );
+    let _ = write!(
+        s,
+        ",\"j_mot_std_err\":{},\"b_mot_std_err\":{},\"test\":\"{}\",\"samples\":{n},\"fs\":{},\
+         \"nperseg\":{},\"coherence_min\":{},\"f_min\":{},\"f_max\":{},\"rms_gain_db\":{},\
+         \"rms_phase_deg\":{},\"sigma2\":{},\"dof\":{}",
+        num(id.j_mot.std_err),
+        num(id.b_mot.std_err),
+        plan.kind,
+        num(plan.welch.fs),
+        plan.welch.nperseg,
+        num(plan.options.coherence_min),
+        num(plan.options.f_min),
+        num(plan.options.f_max),
+        num(f.rms_log_gain * 20.0 / core::f64::consts::LN_10),
+        num(f.rms_phase.to_degrees()),
+        num(f.sigma2),
+        num(f.dof)
+    );
+    if let Some(p) = p {
+        let _ = write!(
+            s,
+            ",\"params_j_mot\":{},\"params_b_mot\":{}",
+            num(p.plant.j_mot),
+            num(p.plant.b_mot)
+        );
+    }
+    s.push('}');
+    s
+}
