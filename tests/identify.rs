@@ -39,7 +39,7 @@ const FS: f64 = 1000.0;
 /// The `i`-th random true `(J_mot, b_mot)`, log-uniform in the SPEC §7
 /// ranges.
 fn true_values(i: u64) -> (f64, f64) {
-    let mut r = SplitMix64::new(0x1D_E47_0000 + i);
+    let mut r = SplitMix64::new(0x0001_DE47_0000 + i);
     let j = (0.002f64.ln() + r.uniform() * (0.03f64 / 0.002).ln()).exp();
     let b = (0.01f64.ln() + r.uniform() * (0.5f64 / 0.01).ln()).exp();
     (j, b)
@@ -95,7 +95,7 @@ fn column<'a>(trace: &'a Trace, topic: &str, field: &str) -> &'a [f64] {
     panic!("no channel {topic}.{field}");
 }
 
-fn signal<'a>(trace: &'a Trace, s: Signal) -> &'a [f64] {
+fn signal(trace: &Trace, s: Signal) -> &[f64] {
     column(trace, s.topic, s.field)
 }
 
@@ -304,7 +304,7 @@ fn coherence_gate_removes_an_uncorrelated_band() {
                 "bin {f:.2} Hz in the disturbed band was used"
             );
         }
-        if f < 28.0 || f > 42.0 {
+        if !(28.0..=42.0).contains(&f) {
             assert!(used.contains(&k), "clean bin {f:.2} Hz was dropped");
         }
     }

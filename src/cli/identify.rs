@@ -166,7 +166,7 @@ fn delay(log: &LogData) -> Result<u32, Error> {
 }
 
 /// A signal's samples, checked finite.
-fn samples<'a>(log: &'a LogData, s: Signal) -> Result<(&'a [f64], &'a [f64]), Error> {
+fn samples(log: &LogData, s: Signal) -> Result<(&[f64], &[f64]), Error> {
     let (t, v) = log.signal(s.topic, s.field)?;
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(format!(
@@ -193,7 +193,7 @@ fn sample_rate(path: &Path, channel: &str, t: &[f64]) -> Result<f64, Error> {
         .into());
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if !(dt > 0.0) {
+    if dt.is_nan() || dt <= 0.0 {
         return Err(format!("{}: channel {channel} has no time span", path.display()).into());
     }
     for (k, w) in t.windows(2).enumerate() {
@@ -251,7 +251,7 @@ fn check_test(kind: TestKind, log: &LogData) -> Result<Vec<String>, Error> {
             )
             .into());
         }
-        (TestKind::Reference | TestKind::Motor, Some(p)) if p == 0.0 => {
+        (TestKind::Reference | TestKind::Motor, Some(0.0)) => {
             return Err(format!(
                 "{path}: the input /command.m_mot is zero throughout: the motor did not act, \
                  nothing to identify for --test {kind}"

@@ -278,7 +278,7 @@ impl Plan {
     /// H1 of `(input, output)`, the coherence gate and the weighted fit;
     /// `J_mot`, `b_mot` with their 95 % intervals.
     ///
-    /// Errors: those of [`super::h1`] and [`super::fit`] (too short, NaN,
+    /// Errors: those of [`super::h1`] and [`super::fit()`] (too short, NaN,
     /// too few coherent bins, …).
     pub fn identify(&self, input: &[f64], output: &[f64]) -> Result<Identified, SysIdError> {
         let (frf, fit) = super::identify(input, output, &self.welch, &self.model, &self.options)?;
