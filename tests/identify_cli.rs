@@ -162,13 +162,19 @@ fn round_trip_recovers_the_presets_motor_for_the_three_tests() {
 #[test]
 fn delay_from_the_metadata_and_csv_logs() {
     // One period of transport delay, recorded by `sbw simulate --delay 1`:
-    // identify must model it (ignoring it biases b_mot by several %).
+    // identify must model it (a period's delay is a phase lag ωT, of the
+    // order of the phase b_mot produces in (6)).
     let p = Params::start().plant;
-    let b = simulate(
-        "b1.mcap",
-        &args(REFERENCE, &["--delay", "1", "--seed", "4"]),
-    );
+    let b = simulate("b1.csv", &args(REFERENCE, &["--delay", "1", "--seed", "4"]));
     check_recovered(&identify_json("reference", &b, &[]), p.j_mot, p.b_mot, 0.01);
+    // Without the delay in the metadata the data give it away.
+    let no_delay = rewrite_csv(&b, "b1_no_delay.csv", None, |_, l| {
+        (!l.starts_with("# delay_samples:")).then(|| l.to_string())
+    });
+    fails(
+        &id("reference", &no_delay),
+        "the command reaches the motor 1 period(s) after it is issued",
+    );
     // The same experiment as CSV (passive, with noise on the torque sensor).
     let a = simulate(
         "a.csv",

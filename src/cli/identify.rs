@@ -263,31 +263,45 @@ fn check_test(kind: TestKind, log: &LogData) -> Result<Vec<String>, Error> {
     Ok(notes)
 }
 
-/// Refuse a run whose command the drive clipped (the models are linear).
-fn check_saturation(log: &LogData, delay: u32) -> Result<(), Error> {
+/// Check the command against what reached the motor
+/// (`/command.m_mot_applied`, when logged): it must arrive `delay` periods
+/// later (the hold model of (6) and of test (c) depends on it), and the
+/// drive must not have clipped it (the models are linear).
+fn check_command(log: &LogData, delay: u32) -> Result<(), Error> {
     let (Ok((_, cmd)), Ok((_, applied))) = (
         log.signal("/command", "m_mot"),
         log.signal("/command", "m_mot_applied"),
     ) else {
         return Ok(());
     };
+    let mismatches = |d: usize| {
+        applied
+            .iter()
+            .skip(d)
+            .zip(cmd)
+            .filter(|(a, c)| (**a - **c).abs() > 1e-9 * (1.0 + c.abs()))
+            .count()
+    };
     let d = delay as usize;
-    let clipped = applied
-        .iter()
-        .skip(d)
-        .zip(cmd)
-        .filter(|(a, c)| (**a - **c).abs() > 1e-9 * (1.0 + c.abs()))
-        .count();
-    if clipped > 0 {
-        let peak = applied.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (here, other) = (mismatches(d), mismatches(1 - d));
+    if here == 0 {
+        return Ok(());
+    }
+    if 10 * other < here {
         return Err(format!(
-            "{}: the drive limited the motor torque in {clipped} periods (at {peak:.2} Nm): \
-             the linear model does not hold; lower the excitation amplitude",
-            log.path.display()
+            "{}: the command reaches the motor {} period(s) after it is issued              (/command.m_mot_applied), but the log's delay_samples is {delay}: the              transport delay in the metadata is wrong or missing",
+            log.path.display(),
+            1 - d
         )
         .into());
     }
-    Ok(())
+    let peak = applied.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    Err(format!(
+        "{}: the drive limited the motor torque in {here} periods (at {peak:.2} Nm): \
+         the linear model does not hold; lower the excitation amplitude",
+        log.path.display()
+    )
+    .into())
 }
 
 /// Build the plan of the test from the log and the arguments.
@@ -405,7 +419,7 @@ pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
     let fs = sample_rate(&log.path, &probe.input.channel(), tu)?;
     let plan = plan(a, &log, params.as_ref(), fs)?;
     if matches!(kind, TestKind::Reference | TestKind::Motor) {
-        check_saturation(&log, delay(&log)?)?;
+        check_command(&log, delay(&log)?)?;
     }
     let id = plan
         .identify(u, y)
