@@ -11,6 +11,9 @@
 //! | `bus` | the `CanBus` trait, SocketCAN, a deterministic virtual bus with faults | yes |
 //! | `clock` | monotonic and simulated time for the bus and the runtime | yes |
 //! | `log` | MCAP and CSV signal logs | yes |
+//! | `driver` | the `MotorDriver` trait; SENSO-Wheel and ODrive drivers (bring-up, enable, torque, feedback, status) | yes |
+//! | `supervisor` | timeouts, E2E, plausibility, drive errors → latched fault, torque ramp, disable | yes |
+//! | `hil` | virtual SENSO-Wheel / ODrive / torque-sensor nodes simulating the rig; the host's per-period `Session` | yes |
 //!
 //! The codecs and E2E allocate nothing and build without std
 //! (`--no-default-features`, e.g. for `thumbv7em-none-eabihf`), so the same
@@ -46,7 +49,13 @@ pub mod bus;
 #[cfg(feature = "std")]
 pub mod clock;
 #[cfg(feature = "std")]
+pub mod driver;
+#[cfg(feature = "std")]
+pub mod hil;
+#[cfg(feature = "std")]
 pub mod log;
+#[cfg(feature = "std")]
+pub mod supervisor;
 
 pub use codec::{DecodeError, EncodeError};
 pub use frame::CanFrame;

@@ -1,0 +1,386 @@
+//! Motor drivers: the host side of a feedback motor's CAN protocol.
+//!
+//! | type | drive | protocol |
+//! |---|---|---|
+//! | [`MotorDriver`] | any | bring-up, enable, torque command, feedback, status, disable |
+//! | [`SensoWheel`] | SENSODRIVE SENSO-Wheel | normal mode, 0x200/0x201 → 0x210/0x211 ([`crate::codec::sensowheel`]) |
+//! | [`ODrive`] | ODrive (CANSimple) | Heartbeat, Set_Axis_State, Set_Controller_Mode, Set_Input_Torque, encoder estimates ([`crate::codec::odrive`]) |
+//!
+//! # Two halves: blocking set-up, non-blocking tick
+//!
+//! [`MotorDriver::bring_up`] and [`MotorDriver::enable`] run before the
+//! loop. They send, wait for the drive's answer with a timeout measured on
+//! the injected [`Clock`] (simulated time in tests), and fail with a
+//! [`DriveError`] that says which node did not answer, or which error bits
+//! it reports. Everything else is the 1 kHz tick: the caller drains the bus
+//! without waiting and offers each frame to [`MotorDriver::handle_frame`];
+//! [`MotorDriver::command`] queues this period's frame(s). None of these
+//! blocks, allocates or fails on a bad frame — a frame that does not decode
+//! is recorded as a [`DriveFault::BadFrame`] for the supervisor to judge.
+//!
+//! # Signs
+//!
+//! The API speaks the paper's quantities (SPEC §1): the motor angle θ_mot
+//! and rate ω_mot in the drive's positive direction, and the motor torque
+//! *command* `M_mot`, which enters the motor side with a minus sign
+//! (`J_mot θ̈_mot = M_tb − M_mot − …`, eq. 2). A drive applies its torque
+//! setpoint `τ` in its own positive direction, so `τ = −M_mot`, and the
+//! torque a drive reports back is mapped to `M_mot = −τ` here. The
+//! conversion lives in exactly one place per driver, next to the codec call.
+//!
+//! ```
+//! use std::time::Duration;
+//! use sbw_can::bus::VirtualBus;
+//! use sbw_can::clock::SimClock;
+//! use sbw_can::driver::{DriveError, MotorDriver, SensoWheel, SensoWheelConfig};
+//!
+//! // Nobody on the bus: bring-up fails after the configured timeout.
+//! let clock = SimClock::new();
+//! let bus = VirtualBus::new(clock.clone(), 0);
+//! let mut host = bus.add_node("host");
+//! let mut drive = SensoWheel::new(SensoWheelConfig::default());
+//! let err = drive.bring_up(&mut host, &clock).unwrap_err();
+//! assert!(matches!(err, DriveError::NoAnswer { .. }));
+//! assert!(err.to_string().contains("0x210"), "{err}");
+//! assert_eq!(clock.now(), SensoWheelConfig::default().answer_timeout);
+//! # let _ = Duration::ZERO;
+//! ```
+
+use core::fmt;
+use std::time::Duration;
+
+use crate::bus::{BusError, CanBus};
+use crate::clock::Clock;
+use crate::codec::odrive::AxisError;
+use crate::codec::sensowheel::ErrorFlags;
+use crate::codec::{DecodeError, EncodeError};
+use crate::CanFrame;
+
+pub mod odrive;
+pub mod sensowheel;
+
+pub use odrive::{ODrive, ODriveConfig};
+pub use sensowheel::{SensoWheel, SensoWheelConfig};
+
+/// Which protocol a driver speaks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DriveKind {
+    /// SENSO-Wheel normal mode.
+    SensoWheel,
+    /// ODrive CANSimple.
+    ODrive,
+}
+
+impl DriveKind {
+    /// The name used in logs and on the command line.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            DriveKind::SensoWheel => "sensowheel",
+            DriveKind::ODrive => "odrive",
+        }
+    }
+}
+
+impl fmt::Display for DriveKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The drive's power state, common to both protocols.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PowerState {
+    /// No status received yet.
+    Unknown,
+    /// Power stage off (SENSO OFF; ODrive IDLE or any non-control state).
+    Off,
+    /// Powered, no torque (SENSO READY; ODrive has no such state).
+    Ready,
+    /// Torque follows the command (SENSO ON; ODrive CLOSED_LOOP_CONTROL).
+    On,
+    /// The drive latched an error (see [`DriveStatus::fault`]).
+    Error,
+}
+
+impl fmt::Display for PowerState {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            PowerState::Unknown => "unknown",
+            PowerState::Off => "off",
+            PowerState::Ready => "ready",
+            PowerState::On => "on",
+            PowerState::Error => "error",
+        })
+    }
+}
+
+/// A problem the drive reports, or a frame from it that made no sense.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DriveFault {
+    /// The SENSO-Wheel's error word (non-empty).
+    SensoErrors(ErrorFlags),
+    /// The ODrive's axis error word (non-empty).
+    AxisErrors(AxisError),
+    /// The drive left the ON state without being asked (e.g. an ODrive
+    /// axis that dropped to IDLE).
+    LeftOn {
+        /// The state it reported.
+        now: PowerState,
+    },
+    /// The drive runs in a mode this driver does not control (SENSO mode
+    /// nibble, or its CAN watchdog reported off).
+    WrongMode,
+    /// A frame with the drive's id that does not decode.
+    BadFrame {
+        /// Its CAN id.
+        id: u16,
+        /// Why it does not decode.
+        error: DecodeError,
+    },
+}
+
+impl fmt::Display for DriveFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DriveFault::SensoErrors(e) => write!(f, "SENSO-Wheel error bits 0x{:04X} ({e})", e.0),
+            DriveFault::AxisErrors(e) => write!(f, "ODrive axis error 0x{:08X} ({e})", e.0),
+            DriveFault::LeftOn { now } => write!(f, "drive left ON by itself (now {now})"),
+            DriveFault::WrongMode => {
+                f.write_str("drive not in normal mode with its CAN watchdog armed")
+            }
+            DriveFault::BadFrame { id, error } => {
+                write!(f, "bad frame 0x{id:03X} from drive: {error}")
+            }
+        }
+    }
+}
+
+/// What the drive last said about itself.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DriveStatus {
+    /// The power state.
+    pub state: PowerState,
+    /// The fault the drive reports (or the last undecodable frame), if any.
+    pub fault: Option<DriveFault>,
+    /// When the last status frame (SENSO 0x210, ODrive Heartbeat) arrived.
+    pub updated_at: Option<Duration>,
+}
+
+impl DriveStatus {
+    /// Nothing received yet.
+    pub const UNKNOWN: DriveStatus = DriveStatus {
+        state: PowerState::Unknown,
+        fault: None,
+        updated_at: None,
+    };
+}
+
+/// One feedback sample (SI units; [signs](self#signs)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Feedback {
+    /// Motor angle θ_mot \[rad\].
+    pub theta_mot: f64,
+    /// Motor rate ω_mot \[rad/s\].
+    pub omega_mot: f64,
+    /// The motor torque `M_mot` the drive reports applying \[Nm\], where the
+    /// protocol carries it (SENSO yes, ODrive's estimates frame no).
+    pub m_mot: Option<f64>,
+    /// When the frame arrived (the caller's `now`).
+    pub at: Duration,
+    /// Counts feedback frames since bring-up: a changed `seq` is a fresh
+    /// sample.
+    pub seq: u32,
+}
+
+/// Why a set-up step failed. Names the node and, where the drive said
+/// something, what it said.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DriveError {
+    /// No answer from the drive within the timeout.
+    NoAnswer {
+        /// Which node and which frame was awaited (e.g. "SENSO-Wheel status
+        /// 0x210").
+        node: &'static str,
+        /// The node id, where the protocol has one.
+        node_id: Option<u8>,
+        /// How long we waited.
+        waited: Duration,
+    },
+    /// The drive answered, but not with the state asked for in time.
+    StateTimeout {
+        /// Which node.
+        node: &'static str,
+        /// The state asked for.
+        wanted: PowerState,
+        /// The last state it reported.
+        last: PowerState,
+        /// How long we waited.
+        waited: Duration,
+    },
+    /// The drive reports errors (bits named in the fault) and they did not
+    /// clear when acknowledged.
+    DriveFault {
+        /// Which node.
+        node: &'static str,
+        /// What it reports.
+        fault: DriveFault,
+    },
+    /// The bus failed.
+    Bus(BusError),
+    /// A value could not be encoded (a non-finite torque, beyond the frame).
+    Encode(EncodeError),
+    /// The call is not allowed in the driver's present phase (e.g.
+    /// `enable` before a successful `bring_up`).
+    NotReady {
+        /// Which node.
+        node: &'static str,
+    },
+}
+
+impl fmt::Display for DriveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DriveError::NoAnswer {
+                node,
+                node_id,
+                waited,
+            } => {
+                write!(f, "{node}")?;
+                if let Some(n) = node_id {
+                    write!(f, " (node {n})")?;
+                }
+                write!(f, " did not answer within {} ms", waited.as_millis())
+            }
+            DriveError::StateTimeout {
+                node,
+                wanted,
+                last,
+                waited,
+            } => write!(
+                f,
+                "{node} did not reach state {wanted} within {} ms (last reported {last})",
+                waited.as_millis()
+            ),
+            DriveError::DriveFault { node, fault } => write!(f, "{node}: {fault}"),
+            DriveError::Bus(e) => write!(f, "CAN bus: {e}"),
+            DriveError::Encode(e) => write!(f, "encoding a drive frame: {e}"),
+            DriveError::NotReady { node } => write!(f, "{node}: bring-up has not succeeded"),
+        }
+    }
+}
+
+impl std::error::Error for DriveError {}
+
+impl From<BusError> for DriveError {
+    fn from(e: BusError) -> Self {
+        DriveError::Bus(e)
+    }
+}
+
+impl From<EncodeError> for DriveError {
+    fn from(e: EncodeError) -> Self {
+        DriveError::Encode(e)
+    }
+}
+
+/// A feedback motor on a CAN bus. Object safe: `sbw run --motor …` picks
+/// the implementation at start-up (`Box<dyn MotorDriver>` implements the
+/// trait too).
+///
+/// Call order: [`bring_up`](Self::bring_up) → [`enable`](Self::enable) →
+/// per period { [`handle_frame`](Self::handle_frame) for each received
+/// frame, [`command`](Self::command) } → [`disable`](Self::disable).
+pub trait MotorDriver {
+    /// The protocol.
+    fn kind(&self) -> DriveKind;
+
+    /// Find the drive, acknowledge stale errors, check its mode and put it
+    /// in its powered-but-torque-free state. Blocks (sending and waiting on
+    /// `bus`, timing on `clock`) at most a few answer timeouts; frames for
+    /// other nodes received meanwhile are discarded.
+    fn bring_up(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError>;
+
+    /// Switch torque on, with a zero setpoint, and wait until the drive
+    /// confirms. Blocks at most one answer timeout.
+    fn enable(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError>;
+
+    /// Offer one received frame (non-blocking, allocation-free). Returns
+    /// whether it was this drive's.
+    fn handle_frame(&mut self, frame: &CanFrame, now: Duration) -> bool;
+
+    /// Queue this period's torque command `M_mot` \[Nm\] (paper sign) and
+    /// whatever the protocol sends cyclically with it (non-blocking,
+    /// allocation-free).
+    fn command(&mut self, bus: &mut dyn CanBus, m_mot: f64) -> Result<(), DriveError>;
+
+    /// The newest feedback sample, if any arrived since bring-up.
+    fn feedback(&self) -> Option<Feedback>;
+
+    /// What the drive last reported about itself.
+    fn status(&self) -> DriveStatus;
+
+    /// How old the last status may be before the link counts as lost
+    /// (SENSO: a few control periods; ODrive: a few heartbeat periods).
+    fn status_timeout(&self) -> Duration;
+
+    /// Zero torque and power stage off (non-blocking: queues the frames).
+    fn disable(&mut self, bus: &mut dyn CanBus) -> Result<(), DriveError>;
+}
+
+impl<D: MotorDriver + ?Sized> MotorDriver for Box<D> {
+    fn kind(&self) -> DriveKind {
+        (**self).kind()
+    }
+    fn bring_up(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
+        (**self).bring_up(bus, clock)
+    }
+    fn enable(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
+        (**self).enable(bus, clock)
+    }
+    fn handle_frame(&mut self, frame: &CanFrame, now: Duration) -> bool {
+        (**self).handle_frame(frame, now)
+    }
+    fn command(&mut self, bus: &mut dyn CanBus, m_mot: f64) -> Result<(), DriveError> {
+        (**self).command(bus, m_mot)
+    }
+    fn feedback(&self) -> Option<Feedback> {
+        (**self).feedback()
+    }
+    fn status(&self) -> DriveStatus {
+        (**self).status()
+    }
+    fn status_timeout(&self) -> Duration {
+        (**self).status_timeout()
+    }
+    fn disable(&mut self, bus: &mut dyn CanBus) -> Result<(), DriveError> {
+        (**self).disable(bus)
+    }
+}
+
+/// Wait on `bus` until `accept` takes a frame (returns `Some`) or `timeout`
+/// passes on `clock`. Bus timeouts are retried until the deadline; other
+/// bus errors end the wait.
+pub(crate) fn wait_for<R>(
+    bus: &mut dyn CanBus,
+    clock: &dyn Clock,
+    timeout: Duration,
+    mut accept: impl FnMut(&CanFrame, Duration) -> Option<R>,
+) -> Result<Option<R>, BusError> {
+    let deadline = clock.now().saturating_add(timeout);
+    loop {
+        let now = clock.now();
+        if now >= deadline {
+            return Ok(None);
+        }
+        match bus.receive(deadline - now) {
+            Ok(f) => {
+                if let Some(r) = accept(&f, clock.now()) {
+                    return Ok(Some(r));
+                }
+            }
+            Err(e) if e.is_timeout() => {}
+            Err(e) => return Err(e),
+        }
+    }
+}

@@ -1,0 +1,293 @@
+//! The host's loop body: one period of controller + motor driver + torque
+//! sensor + supervisor against a bus. `sbw run` calls [`Session::tick`]
+//! once per period from its real-time loop; tests call it in simulated
+//! time.
+//!
+//! # One period
+//!
+//! 1. Drain the bus without waiting (at most [`MAX_FRAMES_PER_TICK`]):
+//!    each frame goes to the driver, or, with the sensor's id, through
+//!    the E2E receiver ([`SensorCycle`]); a bus error is kept.
+//! 2. The supervisor checks feedback, status, sensor, bus and the
+//!    controller's own fault ([`Supervisor::observe`]).
+//! 3. While running, the controller steps on the supervisor's measurement
+//!    (`θ_mot` from the drive, `M_tb` from the sensor; held over a stale
+//!    period); a fault it latches trips the supervisor too.
+//! 4. [`Supervisor::limit`] gives the torque to send (the ramp after a
+//!    fault), the driver queues it; once the ramp is at zero the drive is
+//!    disabled.
+//!
+//! No heap, no blocking, no panics in `tick` (a counting-allocator test
+//! checks the first claim).
+
+use std::time::Duration;
+
+use sbw_core::control::{Controller, Measurement};
+
+use crate::bus::{BusError, CanBus};
+use crate::clock::Clock;
+use crate::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
+use crate::driver::{DriveError, Feedback, MotorDriver};
+use crate::e2e::{E2eError, E2eStatus};
+use crate::supervisor::{
+    ConfigError, Fault, FaultReason, Observation, SafeState, SensorCycle, Supervisor,
+    SupervisorConfig,
+};
+
+/// The most frames one period reads (a flooded bus cannot stall the loop;
+/// what is left is read next period).
+pub const MAX_FRAMES_PER_TICK: usize = 64;
+
+/// Why a session could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SessionError {
+    /// A supervisor setting.
+    Supervisor(ConfigError),
+    /// The torque-sensor configuration.
+    Sensor(E2eError),
+}
+
+impl core::fmt::Display for SessionError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SessionError::Supervisor(e) => e.fmt(f),
+            SessionError::Sensor(e) => write!(f, "torque sensor: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SessionError {}
+
+/// What happened in one period, for logging.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickReport {
+    /// The period's time.
+    pub at: Duration,
+    /// The measurement `(θ_mot, M_tb)` the controller used (`None`: it did
+    /// not step).
+    pub measurement: Option<(f64, f64)>,
+    /// The driver's newest feedback.
+    pub feedback: Option<Feedback>,
+    /// The controller's command (0 when it did not step).
+    pub controller: f64,
+    /// The torque sent to the drive (`None`: nothing sent).
+    pub sent: Option<f64>,
+    /// The torque sensor's classification this period.
+    pub sensor: E2eStatus,
+    /// The supervisor's state after the period.
+    pub state: SafeState,
+    /// The latched fault.
+    pub fault: Option<Fault>,
+    /// Frames read this period.
+    pub frames: u32,
+}
+
+/// Controller + driver + sensor + supervisor on one bus; see the
+/// [module docs](self).
+#[derive(Debug)]
+pub struct Session<B: CanBus, D: MotorDriver, C: Controller<f64>> {
+    bus: B,
+    driver: D,
+    controller: C,
+    supervisor: Supervisor,
+    sensor: Option<TorqueSensorReceiver>,
+    running: bool,
+}
+
+impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
+    /// Assemble; `sensor: None` runs without a torque sensor (`M_tb` reads
+    /// 0: for the open-loop controller on a drive without one).
+    pub fn new(
+        bus: B,
+        driver: D,
+        controller: C,
+        supervisor: SupervisorConfig,
+        sensor: Option<TorqueSensorConfig>,
+    ) -> Result<Self, SessionError> {
+        let sensor = match sensor {
+            Some(cfg) => Some(TorqueSensorReceiver::new(cfg).map_err(SessionError::Sensor)?),
+            None => None,
+        };
+        Ok(Session {
+            bus,
+            driver,
+            controller,
+            supervisor: Supervisor::new(supervisor).map_err(SessionError::Supervisor)?,
+            sensor,
+            running: false,
+        })
+    }
+
+    /// Bring the drive up and enable it (blocking, timed on `clock`), with
+    /// controller, supervisor and E2E receiver reset. This is also how a
+    /// latched fault is cleared: [`reset`](Self::reset) then `start`.
+    pub fn start(&mut self, clock: &dyn Clock) -> Result<(), DriveError> {
+        self.running = false;
+        self.driver.bring_up(&mut self.bus, clock)?;
+        self.driver.enable(&mut self.bus, clock)?;
+        self.controller.reset();
+        self.supervisor.reset();
+        if let Some(s) = &mut self.sensor {
+            s.reset();
+        }
+        self.running = true;
+        Ok(())
+    }
+
+    /// Clear the latched fault (the explicit reset): supervisor and
+    /// controller back to rest. The drive stays disabled until
+    /// [`start`](Self::start).
+    pub fn reset(&mut self) {
+        self.supervisor.reset();
+        self.controller.reset();
+        self.running = false;
+    }
+
+    /// Disable the drive (zero torque, power stage off) and stop sending.
+    pub fn stop(&mut self) -> Result<(), DriveError> {
+        self.running = false;
+        self.driver.disable(&mut self.bus)
+    }
+
+    /// One period at `now`; see the [module docs](self).
+    pub fn tick(&mut self, now: Duration) -> TickReport {
+        let mut cycle = SensorCycle::NONE;
+        let mut bus_error: Option<BusError> = None;
+        let mut frames = 0u32;
+        let sensor_id = self.sensor.map(|s| u32::from(s.config().id.as_raw()));
+        for _ in 0..MAX_FRAMES_PER_TICK {
+            match self.bus.try_receive() {
+                Ok(Some(f)) => {
+                    frames += 1;
+                    if self.driver.handle_frame(&f, now) {
+                        continue;
+                    }
+                    if let (Some(rx), Some(id)) = (&mut self.sensor, sensor_id) {
+                        if !f.is_extended() && f.raw_id() == id {
+                            cycle.add(&rx.receive(Some(&f)));
+                        }
+                    }
+                }
+                Ok(None) => break,
+                Err(e) if e.is_timeout() => break,
+                Err(e) => {
+                    // Keep the most severe: a fatal error ends the reading.
+                    if bus_error.is_none_or(|b| !b.is_fatal()) {
+                        bus_error = Some(e);
+                    }
+                    if e.is_fatal() {
+                        break;
+                    }
+                }
+            }
+        }
+        if !self.running {
+            return self.report(now, None, 0.0, None, cycle.status, frames);
+        }
+
+        let obs = Observation {
+            now,
+            feedback: self.driver.feedback(),
+            status: Some((self.driver.status(), self.driver.status_timeout())),
+            sensor: self.sensor.map(|_| cycle),
+            bus_error,
+            controller_fault: self.controller.signals().fault,
+        };
+        self.supervisor.observe(&obs);
+
+        let mut measurement = None;
+        let mut u = 0.0;
+        if self.supervisor.state() == SafeState::Running {
+            if let Some((theta, m_tb)) = self.supervisor.measurement() {
+                u = self.controller.step(&Measurement::new(theta, m_tb));
+                measurement = Some((theta, m_tb));
+                if let Some(f) = self.controller.signals().fault {
+                    self.supervisor.trip(FaultReason::Controller(f), now);
+                }
+            }
+        }
+        let out = self.supervisor.limit(u);
+        let bus_dead = bus_error.is_some_and(|e| e.is_fatal());
+        let mut sent = None;
+        if out.send && !bus_dead {
+            match self.driver.command(&mut self.bus, out.m_mot) {
+                Ok(()) => sent = Some(out.m_mot),
+                Err(e) => {
+                    let reason = match e {
+                        DriveError::Bus(b) if b.is_fatal() => FaultReason::Bus(b),
+                        _ => FaultReason::SendFailed,
+                    };
+                    self.supervisor.trip(reason, now);
+                }
+            }
+        }
+        if out.disable {
+            // Best effort: on a dead bus the drive's own watchdog takes over.
+            let _ = self.driver.disable(&mut self.bus);
+            self.running = false;
+        }
+        self.report(now, measurement, u, sent, cycle.status, frames)
+    }
+
+    fn report(
+        &self,
+        at: Duration,
+        measurement: Option<(f64, f64)>,
+        controller: f64,
+        sent: Option<f64>,
+        sensor: E2eStatus,
+        frames: u32,
+    ) -> TickReport {
+        TickReport {
+            at,
+            measurement,
+            feedback: self.driver.feedback(),
+            controller,
+            sent,
+            sensor,
+            state: self.supervisor.state(),
+            fault: self.supervisor.fault(),
+            frames,
+        }
+    }
+
+    /// Is the loop commanding the drive (started, not yet disabled)?
+    #[must_use]
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+
+    /// The bus.
+    #[must_use]
+    pub fn bus(&self) -> &B {
+        &self.bus
+    }
+
+    /// The bus (e.g. a [`HilBus`](super::HilBus)'s rig, to inject faults).
+    pub fn bus_mut(&mut self) -> &mut B {
+        &mut self.bus
+    }
+
+    /// The driver.
+    #[must_use]
+    pub fn driver(&self) -> &D {
+        &self.driver
+    }
+
+    /// The controller.
+    #[must_use]
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The controller (e.g. to switch a `Haptic` bumplessly).
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.controller
+    }
+
+    /// The supervisor.
+    #[must_use]
+    pub fn supervisor(&self) -> &Supervisor {
+        &self.supervisor
+    }
+}

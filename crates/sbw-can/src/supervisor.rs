@@ -1,0 +1,712 @@
+//! The safety supervisor: decides every period whether the loop may run,
+//! and if not, takes the motor to a safe state.
+//!
+//! # What it watches (one [`Observation`] per period)
+//!
+//! | check | trips when | reason |
+//! |---|---|---|
+//! | drive feedback | no fresh sample (unchanged [`Feedback::seq`]) for [`feedback_timeout_cycles`](SupervisorConfig::feedback_timeout_cycles) consecutive periods (default 3) | [`FaultReason::FeedbackTimeout`] |
+//! | drive status | the last status (SENSO 0x210, ODrive heartbeat) older than the driver's [`status_timeout`](crate::driver::MotorDriver::status_timeout) | [`FaultReason::StatusTimeout`] |
+//! | drive state | the drive reports an error word, another mode, left ON, or sent an undecodable frame | [`FaultReason::Drive`] |
+//! | torque sensor E2E | a corrupted frame (`ERROR`) in [`e2e_error_limit`](SupervisorConfig::e2e_error_limit) consecutive periods (default 1: at once) | [`FaultReason::TorqueSensor`] |
+//! | torque sensor freshness | no `OK` sample (`NODATA`, `REPEATED`, `WRONGSEQUENCE`) for [`sensor_timeout_cycles`](SupervisorConfig::sensor_timeout_cycles) periods (default 3) | [`FaultReason::TorqueSensor`] with the last status |
+//! | torque sensor diagnosis | the sensor flags itself faulty or saturated, or sends the invalid marker | [`FaultReason::SensorDiagnosis`] |
+//! | plausibility | a non-finite value; \|M_tb\| beyond the sensor range; an angle step faster than [`max_rate`](SupervisorConfig::max_rate) | [`FaultReason::NonFinite`], [`FaultReason::OutOfRange`], [`FaultReason::AngleJump`] |
+//! | controller | the controller latched its own plausibility fault | [`FaultReason::Controller`] |
+//! | bus | bus-off or an operating-system error ([`BusError::is_fatal`]) | [`FaultReason::Bus`] |
+//!
+//! Stale periods that have not timed out yet reuse the last good value
+//! (the controller keeps running on a held measurement for at most
+//! `timeout − 1` periods). A lost sensor frame costs two stale periods:
+//! the one without a frame (`NODATA`) and the next, whose counter jumped
+//! (`WRONGSEQUENCE`, not used, see
+//! [`TorqueSensorConfig::DEFAULT`](crate::codec::torque_sensor::TorqueSensorConfig::DEFAULT));
+//! with the default of 3 one lost frame is tolerated, two are not.
+//!
+//! # Safe state
+//!
+//! The first failing check latches a [`Fault`] (reason, period, time).
+//! From then on [`Supervisor::limit`] ignores the controller and ramps
+//! the torque from the last command to zero at
+//! [`ramp_slope`](SupervisorConfig::ramp_slope) (default 100 Nm/s, 75 ms
+//! from the rated 7.5 Nm), then asks once for the drive to be disabled
+//! ([`SafeState::Disabled`]). The fault stays latched, whatever later
+//! periods look like, until [`Supervisor::reset`]; only the first reason is
+//! kept (later ones are consequences).
+//!
+//! Everything here is `Copy` data and per-period O(1) arithmetic: no heap,
+//! no panics.
+//!
+//! ```
+//! use std::time::Duration;
+//! use sbw_can::supervisor::{FaultReason, Observation, SafeState, Supervisor, SupervisorConfig};
+//!
+//! let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
+//! // Three periods without drive feedback: latched on the third.
+//! for k in 0..3 {
+//!     let obs = Observation::at(Duration::from_millis(k));
+//!     s.observe(&obs);
+//! }
+//! assert!(matches!(s.fault().unwrap().reason, FaultReason::FeedbackTimeout { .. }));
+//! let out = s.limit(0.0);
+//! assert_eq!(s.state(), SafeState::Disabled); // nothing to ramp from 0
+//! assert!(out.disable);
+//! s.reset();
+//! assert_eq!(s.state(), SafeState::Running);
+//! ```
+
+use core::fmt;
+use std::time::Duration;
+
+use crate::bus::BusError;
+use crate::codec::torque_sensor::{Reception, TorqueSample};
+use crate::driver::{DriveFault, DriveStatus, Feedback};
+use crate::e2e::E2eStatus;
+
+/// A measured or computed signal the supervisor checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Signal {
+    /// Motor angle θ_mot.
+    ThetaMot,
+    /// Motor rate ω_mot.
+    OmegaMot,
+    /// Torsion-bar torque M_tb.
+    MTb,
+    /// Motor torque M_mot (command, or as reported by the drive).
+    MMot,
+}
+
+impl Signal {
+    /// The snake_case name used in logs.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Signal::ThetaMot => "theta_mot",
+            Signal::OmegaMot => "omega_mot",
+            Signal::MTb => "m_tb",
+            Signal::MMot => "m_mot",
+        }
+    }
+}
+
+/// Why the supervisor went to the safe state. Small and `Copy`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultReason {
+    /// No fresh drive feedback for this many consecutive periods.
+    FeedbackTimeout {
+        /// Periods without a fresh sample.
+        cycles: u32,
+    },
+    /// The drive's status (SENSO 0x210, ODrive heartbeat) stopped.
+    StatusTimeout,
+    /// The drive reports a fault.
+    Drive(DriveFault),
+    /// The torque-sensor frame failed its E2E check (`Error`) or no fresh
+    /// sample came for too long (the last status: `NoData`, `Repeated`,
+    /// `WrongSequence`).
+    TorqueSensor {
+        /// The E2E classification that tripped.
+        status: E2eStatus,
+        /// Consecutive periods with that problem.
+        cycles: u32,
+    },
+    /// The torque sensor flagged its own measurement (fault, saturated, or
+    /// the invalid marker).
+    SensorDiagnosis,
+    /// A value is NaN or infinite.
+    NonFinite(Signal),
+    /// A value beyond its physical range (M_tb beyond the sensor range).
+    OutOfRange(Signal),
+    /// The motor angle moved faster than any motor can.
+    AngleJump,
+    /// The controller latched its own plausibility fault.
+    Controller(sbw_core::control::Fault),
+    /// The bus is unusable (bus-off, interface gone).
+    Bus(BusError),
+    /// A command could not be sent or encoded (the drive error's text is
+    /// logged by the caller; this keeps the fault `Copy`).
+    SendFailed,
+}
+
+impl fmt::Display for FaultReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FaultReason::FeedbackTimeout { cycles } => {
+                write!(f, "no drive feedback for {cycles} periods")
+            }
+            FaultReason::StatusTimeout => f.write_str("drive status (heartbeat) timed out"),
+            FaultReason::Drive(d) => write!(f, "drive fault: {d}"),
+            FaultReason::TorqueSensor { status, cycles } => {
+                write!(f, "torque sensor E2E {status} for {cycles} periods")
+            }
+            FaultReason::SensorDiagnosis => {
+                f.write_str("torque sensor reports its measurement invalid or saturated")
+            }
+            FaultReason::NonFinite(s) => write!(f, "{} is not finite", s.name()),
+            FaultReason::OutOfRange(s) => write!(f, "{} beyond its range", s.name()),
+            FaultReason::AngleJump => f.write_str("implausible motor angle jump"),
+            FaultReason::Controller(c) => write!(f, "controller fault: {c}"),
+            FaultReason::Bus(e) => write!(f, "CAN bus: {e}"),
+            FaultReason::SendFailed => f.write_str("a drive command could not be sent"),
+        }
+    }
+}
+
+/// A latched fault: why, and when it was detected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fault {
+    /// Why.
+    pub reason: FaultReason,
+    /// The period (counted from the last reset, 0-based) it was detected in.
+    pub tick: u64,
+    /// The time of that period's observation.
+    pub at: Duration,
+}
+
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} (period {}, t = {:.3} s)",
+            self.reason,
+            self.tick,
+            self.at.as_secs_f64()
+        )
+    }
+}
+
+/// Supervisor settings (checked once by [`SupervisorConfig::validate`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupervisorConfig {
+    /// The loop period (default 1 ms).
+    pub ts: Duration,
+    /// Periods without fresh drive feedback before the fault (default 3).
+    pub feedback_timeout_cycles: u32,
+    /// Periods without a fresh `OK` torque sample before the fault
+    /// (default 3).
+    pub sensor_timeout_cycles: u32,
+    /// Consecutive periods with a corrupted (`ERROR`) sensor frame before
+    /// the fault (default 1).
+    pub e2e_error_limit: u32,
+    /// The torque sensor's measuring range \[Nm\] (default 20): |M_tb| above
+    /// is implausible.
+    pub m_tb_range: f64,
+    /// The fastest plausible motor rate \[rad/s\] (default 50, ≈ 2900°/s,
+    /// beyond any hand on a wheel): an angle step larger than `max_rate`
+    /// times the time since the last sample plus
+    /// [`angle_tolerance`](Self::angle_tolerance) is a glitch.
+    pub max_rate: f64,
+    /// Slack for the angle-step check \[rad\] (default 0.001: a few encoder
+    /// increments).
+    pub angle_tolerance: f64,
+    /// The slope of the ramp to zero \[Nm/s\] (default 100).
+    pub ramp_slope: f64,
+}
+
+impl Default for SupervisorConfig {
+    fn default() -> Self {
+        SupervisorConfig {
+            ts: Duration::from_millis(1),
+            feedback_timeout_cycles: 3,
+            sensor_timeout_cycles: 3,
+            e2e_error_limit: 1,
+            m_tb_range: 20.0,
+            max_rate: 50.0,
+            angle_tolerance: 1e-3,
+            ramp_slope: 100.0,
+        }
+    }
+}
+
+/// A setting out of range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConfigError {
+    /// The field.
+    pub field: &'static str,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "supervisor setting `{}` out of range", self.field)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl SupervisorConfig {
+    /// Every count ≥ 1, every value finite and > 0 (tolerance ≥ 0).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |field| Err(ConfigError { field });
+        if self.ts.is_zero() {
+            return bad("ts");
+        }
+        if self.feedback_timeout_cycles == 0 {
+            return bad("feedback_timeout_cycles");
+        }
+        if self.sensor_timeout_cycles == 0 {
+            return bad("sensor_timeout_cycles");
+        }
+        if self.e2e_error_limit == 0 {
+            return bad("e2e_error_limit");
+        }
+        for (field, v) in [
+            ("m_tb_range", self.m_tb_range),
+            ("max_rate", self.max_rate),
+            ("ramp_slope", self.ramp_slope),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field);
+            }
+        }
+        if !(self.angle_tolerance.is_finite() && self.angle_tolerance >= 0.0) {
+            return bad("angle_tolerance");
+        }
+        Ok(())
+    }
+}
+
+/// This period's torque-sensor outcome, folded from every frame received
+/// in the period (usually one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorCycle {
+    /// The worst classification seen: `Error` > `WrongSequence` >
+    /// `Repeated` > `Ok`; `NoData` when no frame came.
+    pub status: E2eStatus,
+    /// The last fresh `OK` sample, or the decode problem of an intact frame
+    /// (the invalid marker).
+    pub sample: Option<Result<TorqueSample, crate::DecodeError>>,
+}
+
+impl SensorCycle {
+    /// Nothing received yet this period.
+    pub const NONE: SensorCycle = SensorCycle {
+        status: E2eStatus::NoData,
+        sample: None,
+    };
+
+    fn rank(s: E2eStatus) -> u8 {
+        match s {
+            E2eStatus::NoData => 0,
+            E2eStatus::Ok => 1,
+            E2eStatus::Repeated => 2,
+            E2eStatus::WrongSequence => 3,
+            E2eStatus::Error => 4,
+        }
+    }
+
+    /// Fold in one received frame's classification.
+    pub fn add(&mut self, r: &Reception) {
+        if Self::rank(r.status) > Self::rank(self.status) {
+            self.status = r.status;
+        }
+        if r.sample.is_some() {
+            self.sample = r.sample;
+        }
+    }
+}
+
+/// What the supervisor sees in one period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observation {
+    /// The time of this period.
+    pub now: Duration,
+    /// The driver's newest feedback ([`crate::driver::MotorDriver::feedback`]).
+    pub feedback: Option<Feedback>,
+    /// The driver's status, and how old it may be.
+    pub status: Option<(DriveStatus, Duration)>,
+    /// The torque sensor this period (`None`: no sensor is supervised).
+    pub sensor: Option<SensorCycle>,
+    /// A bus error met while receiving this period.
+    pub bus_error: Option<BusError>,
+    /// The controller's latched fault, if any.
+    pub controller_fault: Option<sbw_core::control::Fault>,
+}
+
+impl Observation {
+    /// Nothing observed at `now` (fill in the fields that apply).
+    #[must_use]
+    pub const fn at(now: Duration) -> Self {
+        Observation {
+            now,
+            feedback: None,
+            status: None,
+            sensor: None,
+            bus_error: None,
+            controller_fault: None,
+        }
+    }
+}
+
+/// Where the supervisor is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SafeState {
+    /// No fault: the controller's command goes to the drive.
+    Running,
+    /// Fault latched: the torque ramps to zero.
+    Ramping,
+    /// Fault latched, torque zero, drive disabled (or asked to be).
+    Disabled,
+}
+
+impl fmt::Display for SafeState {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            SafeState::Running => "running",
+            SafeState::Ramping => "ramping",
+            SafeState::Disabled => "disabled",
+        })
+    }
+}
+
+/// What to do with the drive this period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    /// The torque to command `M_mot` \[Nm\].
+    pub m_mot: f64,
+    /// Send `m_mot` (false once disabled).
+    pub send: bool,
+    /// Disable the drive now (true in exactly one period per fault).
+    pub disable: bool,
+}
+
+/// The supervisor's state; see the [module docs](self).
+#[derive(Clone, Copy, Debug)]
+pub struct Supervisor {
+    cfg: SupervisorConfig,
+    ramp_step: f64,
+    tick: u64,
+    fault: Option<Fault>,
+    state: SafeState,
+    last_command: f64,
+    last_seq: Option<u32>,
+    missed_feedback: u32,
+    stale_sensor: u32,
+    e2e_errors: u32,
+    good_theta: Option<(f64, Duration)>,
+    measurement: Option<(f64, f64)>,
+    m_tb: Option<f64>,
+    now: Duration,
+}
+
+impl Supervisor {
+    /// A supervisor in [`SafeState::Running`], nothing seen yet.
+    pub fn new(cfg: SupervisorConfig) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        Ok(Supervisor {
+            cfg,
+            ramp_step: cfg.ramp_slope * cfg.ts.as_secs_f64(),
+            tick: 0,
+            fault: None,
+            state: SafeState::Running,
+            last_command: 0.0,
+            last_seq: None,
+            missed_feedback: 0,
+            stale_sensor: 0,
+            e2e_errors: 0,
+            good_theta: None,
+            measurement: None,
+            m_tb: None,
+            now: Duration::ZERO,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &SupervisorConfig {
+        &self.cfg
+    }
+
+    /// The latched fault.
+    #[must_use]
+    pub fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    /// Where the supervisor is.
+    #[must_use]
+    pub fn state(&self) -> SafeState {
+        self.state
+    }
+
+    /// Periods observed since the last reset.
+    #[must_use]
+    pub fn ticks(&self) -> u64 {
+        self.tick
+    }
+
+    /// The measurement `(θ_mot, M_tb)` to control with this period: the
+    /// freshest good values, held over stale periods; `None` until both
+    /// arrived once (or when no sensor is supervised and no feedback came:
+    /// then `M_tb` reads 0).
+    #[must_use]
+    pub fn measurement(&self) -> Option<(f64, f64)> {
+        self.measurement
+    }
+
+    /// Clear the latched fault and every counter: back to
+    /// [`SafeState::Running`] with a zero last command. The caller brings
+    /// the drive up again before commanding torque.
+    pub fn reset(&mut self) {
+        // `new` validated the same configuration already.
+        let cfg = self.cfg;
+        *self = Supervisor {
+            cfg,
+            ramp_step: cfg.ramp_slope * cfg.ts.as_secs_f64(),
+            tick: 0,
+            fault: None,
+            state: SafeState::Running,
+            last_command: 0.0,
+            last_seq: None,
+            missed_feedback: 0,
+            stale_sensor: 0,
+            e2e_errors: 0,
+            good_theta: None,
+            measurement: None,
+            m_tb: None,
+            now: Duration::ZERO,
+        };
+    }
+
+    /// Latch `reason` at this period unless a fault is latched already.
+    pub fn trip(&mut self, reason: FaultReason, now: Duration) {
+        if self.fault.is_none() {
+            self.fault = Some(Fault {
+                reason,
+                tick: self.tick,
+                at: now,
+            });
+            self.state = SafeState::Ramping;
+        }
+    }
+
+    /// Check one period; returns the latched fault (new or old).
+    pub fn observe(&mut self, o: &Observation) -> Option<Fault> {
+        self.now = o.now;
+        if let Some(reason) = self.first_failure(o) {
+            self.trip(reason, o.now);
+        }
+        self.tick += 1;
+        self.fault
+    }
+
+    fn first_failure(&mut self, o: &Observation) -> Option<FaultReason> {
+        if let Some(e) = o.bus_error {
+            if e.is_fatal() {
+                return Some(FaultReason::Bus(e));
+            }
+        }
+        if let Some((status, timeout)) = o.status {
+            if let Some(d) = status.fault {
+                return Some(FaultReason::Drive(d));
+            }
+            match status.updated_at {
+                Some(t) if o.now.saturating_sub(t) <= timeout => {}
+                _ => return Some(FaultReason::StatusTimeout),
+            }
+        }
+        if let Some(c) = o.controller_fault {
+            return Some(FaultReason::Controller(c));
+        }
+
+        // Drive feedback: freshness, then plausibility of a fresh sample.
+        let mut theta = self.measurement.map(|m| m.0);
+        match o.feedback {
+            Some(fb) if Some(fb.seq) != self.last_seq => {
+                self.last_seq = Some(fb.seq);
+                self.missed_feedback = 0;
+                for (s, v) in [
+                    (Signal::ThetaMot, fb.theta_mot),
+                    (Signal::OmegaMot, fb.omega_mot),
+                    (Signal::MMot, fb.m_mot.unwrap_or(0.0)),
+                ] {
+                    if !v.is_finite() {
+                        return Some(FaultReason::NonFinite(s));
+                    }
+                }
+                if let Some((prev, at)) = self.good_theta {
+                    let dt = fb.at.saturating_sub(at).as_secs_f64();
+                    let allowed = self.cfg.max_rate * dt + self.cfg.angle_tolerance;
+                    if (fb.theta_mot - prev).abs() > allowed {
+                        return Some(FaultReason::AngleJump);
+                    }
+                }
+                self.good_theta = Some((fb.theta_mot, fb.at));
+                theta = Some(fb.theta_mot);
+            }
+            _ => {
+                self.missed_feedback += 1;
+                if self.missed_feedback >= self.cfg.feedback_timeout_cycles {
+                    return Some(FaultReason::FeedbackTimeout {
+                        cycles: self.missed_feedback,
+                    });
+                }
+            }
+        }
+
+        // Torque sensor: corruption, freshness, diagnosis, range.
+        let mut m_tb = self.m_tb;
+        match o.sensor {
+            None => m_tb = Some(0.0),
+            Some(c) => {
+                if c.status == E2eStatus::Error {
+                    self.e2e_errors += 1;
+                    if self.e2e_errors >= self.cfg.e2e_error_limit {
+                        return Some(FaultReason::TorqueSensor {
+                            status: E2eStatus::Error,
+                            cycles: self.e2e_errors,
+                        });
+                    }
+                } else {
+                    self.e2e_errors = 0;
+                }
+                match c.sample {
+                    Some(Ok(s)) => {
+                        self.stale_sensor = 0;
+                        if s.fault || s.saturated {
+                            return Some(FaultReason::SensorDiagnosis);
+                        }
+                        if !s.m_tb.is_finite() {
+                            return Some(FaultReason::NonFinite(Signal::MTb));
+                        }
+                        if s.m_tb.abs() > self.cfg.m_tb_range {
+                            return Some(FaultReason::OutOfRange(Signal::MTb));
+                        }
+                        m_tb = Some(s.m_tb);
+                    }
+                    Some(Err(_)) => return Some(FaultReason::SensorDiagnosis),
+                    None => {
+                        self.stale_sensor += 1;
+                        if self.stale_sensor >= self.cfg.sensor_timeout_cycles {
+                            return Some(FaultReason::TorqueSensor {
+                                status: c.status,
+                                cycles: self.stale_sensor,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        self.m_tb = m_tb;
+        if let (Some(th), Some(m)) = (theta, m_tb) {
+            self.measurement = Some((th, m));
+        }
+        None
+    }
+
+    /// This period's command: the controller's `m_mot` while running (a
+    /// non-finite one trips [`FaultReason::NonFinite`]`(MMot)` and is never
+    /// passed on), else the next step of the ramp to zero, then nothing.
+    pub fn limit(&mut self, m_mot: f64) -> Output {
+        if self.state == SafeState::Running {
+            if m_mot.is_finite() {
+                self.last_command = m_mot;
+                return Output {
+                    m_mot,
+                    send: true,
+                    disable: false,
+                };
+            }
+            self.trip(FaultReason::NonFinite(Signal::MMot), self.now);
+        }
+        match self.state {
+            SafeState::Ramping => {
+                let m = self.last_command;
+                let next = if m.abs() <= self.ramp_step {
+                    0.0
+                } else {
+                    m - self.ramp_step.copysign(m)
+                };
+                self.last_command = next;
+                if next == 0.0 {
+                    self.state = SafeState::Disabled;
+                    Output {
+                        m_mot: 0.0,
+                        send: true,
+                        disable: true,
+                    }
+                } else {
+                    Output {
+                        m_mot: next,
+                        send: true,
+                        disable: false,
+                    }
+                }
+            }
+            _ => Output {
+                m_mot: 0.0,
+                send: false,
+                disable: false,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fb(seq: u32, ms: u64, theta: f64) -> Feedback {
+        Feedback {
+            theta_mot: theta,
+            omega_mot: 0.0,
+            m_mot: Some(0.0),
+            at: Duration::from_millis(ms),
+            seq,
+        }
+    }
+
+    #[test]
+    fn ramp_reaches_zero_at_the_slope_then_disables_once() {
+        let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
+        assert_eq!(s.limit(2.0).m_mot, 2.0);
+        s.trip(FaultReason::StatusTimeout, Duration::ZERO);
+        let mut n = 0;
+        let mut disables = 0;
+        loop {
+            let o = s.limit(5.0); // the controller's value is ignored
+            assert!(o.m_mot.abs() <= 2.0);
+            disables += usize::from(o.disable);
+            n += 1;
+            if s.state() == SafeState::Disabled {
+                break;
+            }
+        }
+        assert_eq!(n, 20, "2 Nm at 0.1 Nm per period");
+        assert!(!s.limit(1.0).send);
+        assert_eq!(disables, 1);
+    }
+
+    #[test]
+    fn angle_jump_scales_with_elapsed_time() {
+        let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
+        let mut o = Observation::at(Duration::ZERO);
+        o.feedback = Some(fb(1, 0, 0.0));
+        assert_eq!(s.observe(&o), None);
+        // 0.04 rad in 1 ms: 40 rad/s < 50 rad/s + tolerance.
+        o.feedback = Some(fb(2, 1, 0.04));
+        assert_eq!(s.observe(&o), None);
+        // 0.06 rad in 1 ms: a glitch.
+        o.feedback = Some(fb(3, 2, 0.10));
+        assert_eq!(s.observe(&o).unwrap().reason, FaultReason::AngleJump);
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let bad = |c: SupervisorConfig| Supervisor::new(c).err().map(|e| e.field);
+        let d = SupervisorConfig::default();
+        assert_eq!(
+            bad(SupervisorConfig {
+                feedback_timeout_cycles: 0,
+                ..d
+            }),
+            Some("feedback_timeout_cycles")
+        );
+        assert_eq!(
+            bad(SupervisorConfig {
+                ramp_slope: f64::NAN,
+                ..d
+            }),
+            Some("ramp_slope")
+        );
+    }
+}
