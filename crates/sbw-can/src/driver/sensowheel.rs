@@ -315,7 +315,7 @@ impl MotorDriver for SensoWheel {
         .encode()?;
         bus.send(&frame)?;
         self.commands = self.commands.wrapping_add(1);
-        if self.cfg.control_every > 0 && self.commands % self.cfg.control_every == 0 {
+        if self.cfg.control_every > 0 && self.commands.is_multiple_of(self.cfg.control_every) {
             bus.send(&self.control(self.goal())?)?;
         }
         Ok(())

@@ -218,7 +218,7 @@ impl<B: CanBus> Rig<B> {
             match self.drive_bus.try_receive() {
                 Ok(Some(f)) => self.drive.handle(&f, now, &mut self.drive_bus),
                 Ok(None) => break,
-                Err(e) if e == BusError::Overrun => {}
+                Err(BusError::Overrun) => {}
                 Err(_) => break,
             }
         }

@@ -1,0 +1,131 @@
+//! Zero heap allocations in the host's per-period path
+//! ([`Session::tick`]: bus reads, driver, E2E receiver, supervisor,
+//! controller, command) and in the virtual rig's period, for both drives,
+//! through a fault and its ramp to the disabled state, counted by a global
+//! allocator (the pattern of the workspace's `tests/alloc.rs`).
+//!
+//! Its own test binary with one `#[test]`, so the counter sees only this
+//! work. The virtual bus's queues are warmed up before counting: a
+//! `VecDeque` grows to its working size once, as a socket buffer is sized
+//! once.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use sbw_can::bus::{Faults, Filter, VirtualBus};
+use sbw_can::clock::SimClock;
+use sbw_can::codec::odrive::NodeId;
+use sbw_can::codec::torque_sensor::TorqueSensorConfig;
+use sbw_can::driver::{MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig};
+use sbw_can::hil::{
+    HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualODrive, VirtualODriveConfig,
+    VirtualSensoWheel,
+};
+use sbw_can::supervisor::{SafeState, SupervisorConfig};
+use sbw_core::control::{Haptic, Kind, Limits};
+use sbw_core::driver::Excitation;
+use sbw_core::params::Params;
+use sbw_core::plant::Config;
+use sbw_core::sim::Options;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call unchanged to the system allocator, which
+// upholds the `GlobalAlloc` contract; the counter has no effect on memory.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const STEPS: usize = 20_000;
+
+#[test]
+fn session_and_rig_periods_never_allocate() {
+    let p = Params::start();
+    let limits = Limits {
+        quantum: Some(Limits::SENSO_QUANTUM),
+        ..Limits::default()
+    };
+    let ex = Excitation::Noise {
+        rms: 0.1,
+        cutoff_hz: 2.0,
+    };
+    let node = NodeId::new(2).unwrap();
+    let mut report = Vec::new();
+    for senso in [true, false] {
+        let plant = PlantSim::new(&p, Config::Impedance, ex, 5, &Options::default()).unwrap();
+        let clock = SimClock::new();
+        let bus = VirtualBus::new(clock.clone(), 5);
+        let (virt, driver): (VirtualDrive, Box<dyn MotorDriver>) = if senso {
+            (
+                VirtualDrive::SensoWheel(VirtualSensoWheel::new(Default::default())),
+                Box::new(SensoWheel::new(SensoWheelConfig::default())),
+            )
+        } else {
+            (
+                VirtualDrive::ODrive(VirtualODrive::new(VirtualODriveConfig::new(node))),
+                Box::new(ODrive::new(ODriveConfig::new(node))),
+            )
+        };
+        let sensor = TorqueSensorConfig::DEFAULT;
+        let hil = HilBus::new(&bus, plant, virt, Some(sensor), PlantStart::OnEnable).unwrap();
+        let h = Haptic::<f64>::try_new(&p, &limits, Kind::Position).unwrap();
+        let mut s =
+            Session::new(hil, driver, h, SupervisorConfig::default(), Some(sensor)).unwrap();
+        s.start(&clock).unwrap();
+        let step = |s: &mut Session<HilBus, Box<dyn MotorDriver>, Haptic<f64>>| {
+            let t = s.bus().rig().next_tick();
+            clock.advance_to(t);
+            std::hint::black_box(s.tick(t))
+        };
+        for _ in 0..1000 {
+            step(&mut s);
+        }
+        // Prepared outside the counted region: the fault that ends the run.
+        let drive = s.bus().drive_index();
+        let filter = if senso {
+            Filter::exact(0x211)
+        } else {
+            Filter::exact(node.can_id(0x09))
+        };
+        bus.set_faults(
+            drive,
+            Faults {
+                only: Some(filter),
+                ..Faults::NONE
+            },
+        );
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for k in 0..STEPS {
+            if k == STEPS - 200 {
+                bus.drop_next(drive, 5);
+            }
+            let r = step(&mut s);
+            if k < STEPS - 200 {
+                assert_eq!(r.state, SafeState::Running);
+            }
+        }
+        let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        assert_eq!(s.supervisor().state(), SafeState::Disabled);
+        report.push((if senso { "sensowheel" } else { "odrive" }, n));
+    }
+    println!("allocations over {STEPS} periods (session + rig, ending in a fault): {report:?}");
+    for (name, n) in report {
+        assert_eq!(n, 0, "{name}: {n} allocations in the per-period path");
+    }
+}

@@ -1,0 +1,368 @@
+//! The supervisor's checks one by one, on hand-made observations: what
+//! trips, what is tolerated, after how many periods, what is latched and
+//! what clears it.
+
+use std::time::Duration;
+
+use sbw_can::bus::BusError;
+use sbw_can::codec::sensowheel::ErrorFlags;
+use sbw_can::codec::torque_sensor::TorqueSample;
+use sbw_can::driver::{DriveFault, DriveStatus, Feedback, PowerState};
+use sbw_can::e2e::E2eStatus;
+use sbw_can::supervisor::{
+    FaultReason, Observation, SafeState, SensorCycle, Signal, Supervisor, SupervisorConfig,
+};
+use sbw_can::DecodeError;
+
+const MS: Duration = Duration::from_millis(1);
+
+/// A healthy source of observations: fresh feedback, a fresh sensor sample
+/// and a recent status every period.
+struct Feed {
+    k: u32,
+    fresh: Option<Feedback>,
+}
+
+impl Feed {
+    fn new() -> Self {
+        Feed { k: 0, fresh: None }
+    }
+
+    fn obs(&mut self) -> Observation {
+        self.k += 1;
+        let now = MS * self.k;
+        let mut o = Observation::at(now);
+        o.feedback = Some(Feedback {
+            theta_mot: 0.001 * f64::from(self.k),
+            omega_mot: 1.0,
+            m_mot: Some(0.5),
+            at: now,
+            seq: self.k,
+        });
+        self.fresh = o.feedback;
+        o.status = Some((
+            DriveStatus {
+                state: PowerState::On,
+                fault: None,
+                updated_at: Some(now),
+            },
+            Duration::from_millis(35),
+        ));
+        o.sensor = Some(SensorCycle {
+            status: E2eStatus::Ok,
+            sample: Some(Ok(TorqueSample::new(1.5))),
+        });
+        o
+    }
+
+    /// Feedback unchanged since the last fresh one.
+    fn stale_feedback(&mut self) -> Observation {
+        let fresh = self.fresh;
+        let mut o = self.obs();
+        o.feedback = fresh;
+        self.fresh = fresh;
+        o
+    }
+}
+
+fn sup() -> Supervisor {
+    Supervisor::new(SupervisorConfig::default()).unwrap()
+}
+
+/// Periods until `f` trips (1 = the first observation), and the reason.
+fn trips_after(
+    s: &mut Supervisor,
+    mut f: impl FnMut(&mut Feed) -> Observation,
+) -> (u32, FaultReason) {
+    let mut feed = Feed::new();
+    // Two healthy periods first.
+    for _ in 0..2 {
+        assert_eq!(s.observe(&feed.obs()), None);
+    }
+    for n in 1..=1000 {
+        if let Some(fault) = s.observe(&f(&mut feed)) {
+            return (n, fault.reason);
+        }
+    }
+    panic!("never tripped");
+}
+
+#[test]
+fn healthy_periods_run_and_the_measurement_is_passed_on() {
+    let mut s = sup();
+    let mut feed = Feed::new();
+    for _ in 0..100 {
+        assert_eq!(s.observe(&feed.obs()), None);
+        assert_eq!(s.limit(2.0).m_mot, 2.0);
+    }
+    assert_eq!(s.measurement(), Some((0.1, 1.5)));
+    assert_eq!(s.state(), SafeState::Running);
+}
+
+#[test]
+fn feedback_timeout_after_the_configured_periods_holding_the_last_value() {
+    for cycles in [1, 3, 5] {
+        let mut s = Supervisor::new(SupervisorConfig {
+            feedback_timeout_cycles: cycles,
+            ..SupervisorConfig::default()
+        })
+        .unwrap();
+        let mut feed = Feed::new();
+        s.observe(&feed.obs());
+        let held = s.measurement().unwrap().0;
+        for k in 1..=cycles {
+            let f = s.observe(&feed.stale_feedback());
+            if k < cycles {
+                assert_eq!(f, None);
+                assert_eq!(s.measurement().unwrap().0, held, "held over a stale period");
+            } else {
+                assert_eq!(f.unwrap().reason, FaultReason::FeedbackTimeout { cycles });
+            }
+        }
+    }
+}
+
+#[test]
+fn status_timeout_and_drive_faults() {
+    let mut s = sup();
+    let (n, r) = trips_after(&mut s, |f| {
+        let mut o = f.obs();
+        let (st, to) = o.status.unwrap();
+        o.status = Some((
+            DriveStatus {
+                updated_at: Some(Duration::ZERO),
+                ..st
+            },
+            to,
+        ));
+        o
+    });
+    // Status last at t = 0, timeout 35 ms, observations from t = 3 ms on:
+    // the first period beyond 35 ms is t = 36 ms, the 34th.
+    assert_eq!((n, r), (34, FaultReason::StatusTimeout));
+
+    let mut s = sup();
+    let fault = DriveFault::SensoErrors(ErrorFlags::OVERCURRENT);
+    let (n, r) = trips_after(&mut s, |f| {
+        let mut o = f.obs();
+        let (st, to) = o.status.unwrap();
+        o.status = Some((
+            DriveStatus {
+                state: PowerState::Error,
+                fault: Some(fault),
+                ..st
+            },
+            to,
+        ));
+        o
+    });
+    assert_eq!((n, r), (1, FaultReason::Drive(fault)));
+    assert_eq!(
+        r.to_string(),
+        "drive fault: SENSO-Wheel error bits 0x0001 (overcurrent)"
+    );
+}
+
+#[test]
+fn only_fatal_bus_errors_trip() {
+    let mut s = sup();
+    let mut feed = Feed::new();
+    for e in [
+        BusError::ErrorPassive,
+        BusError::ErrorWarning,
+        BusError::Overrun,
+    ] {
+        let mut o = feed.obs();
+        o.bus_error = Some(e);
+        assert_eq!(s.observe(&o), None, "{e}");
+    }
+    let mut o = feed.obs();
+    o.bus_error = Some(BusError::BusOff);
+    assert_eq!(
+        s.observe(&o).unwrap().reason,
+        FaultReason::Bus(BusError::BusOff)
+    );
+}
+
+#[test]
+fn e2e_errors_trip_at_the_limit_and_stale_sensor_periods_at_the_timeout() {
+    let error = |f: &mut Feed| {
+        let mut o = f.obs();
+        o.sensor = Some(SensorCycle {
+            status: E2eStatus::Error,
+            sample: None,
+        });
+        o
+    };
+    let (n, r) = trips_after(&mut sup(), error);
+    assert_eq!(n, 1);
+    assert_eq!(
+        r,
+        FaultReason::TorqueSensor {
+            status: E2eStatus::Error,
+            cycles: 1
+        }
+    );
+    let mut two = Supervisor::new(SupervisorConfig {
+        e2e_error_limit: 2,
+        ..SupervisorConfig::default()
+    })
+    .unwrap();
+    assert_eq!(trips_after(&mut two, error).0, 2);
+
+    for status in [
+        E2eStatus::NoData,
+        E2eStatus::Repeated,
+        E2eStatus::WrongSequence,
+    ] {
+        let (n, r) = trips_after(&mut sup(), |f| {
+            let mut o = f.obs();
+            o.sensor = Some(SensorCycle {
+                status,
+                sample: None,
+            });
+            o
+        });
+        assert_eq!((n, r), (3, FaultReason::TorqueSensor { status, cycles: 3 }));
+    }
+}
+
+#[test]
+fn one_lost_sensor_frame_costs_two_stale_periods_and_is_tolerated() {
+    let mut s = sup();
+    let mut feed = Feed::new();
+    s.observe(&feed.obs());
+    let seq = [
+        SensorCycle::NONE, // the lost frame
+        SensorCycle {
+            status: E2eStatus::WrongSequence, // the next one, counter + 2
+            sample: None,
+        },
+    ];
+    for c in seq {
+        let mut o = feed.obs();
+        o.sensor = Some(c);
+        assert_eq!(s.observe(&o), None);
+        assert_eq!(s.measurement().unwrap().1, 1.5, "held");
+    }
+    assert_eq!(s.observe(&feed.obs()), None);
+}
+
+#[test]
+fn plausibility_checks() {
+    type Edit = fn(&mut Observation);
+    let cases: [(Edit, FaultReason); 7] = [
+        (
+            |o| o.feedback.as_mut().unwrap().theta_mot = f64::NAN,
+            FaultReason::NonFinite(Signal::ThetaMot),
+        ),
+        (
+            |o| o.feedback.as_mut().unwrap().omega_mot = f64::INFINITY,
+            FaultReason::NonFinite(Signal::OmegaMot),
+        ),
+        (
+            |o| o.feedback.as_mut().unwrap().theta_mot += 0.2,
+            FaultReason::AngleJump,
+        ),
+        (
+            |o| o.sensor.as_mut().unwrap().sample = Some(Ok(TorqueSample::new(-20.5))),
+            FaultReason::OutOfRange(Signal::MTb),
+        ),
+        (
+            |o| {
+                o.sensor.as_mut().unwrap().sample = Some(Ok(TorqueSample {
+                    saturated: true,
+                    ..TorqueSample::new(3.0)
+                }))
+            },
+            FaultReason::SensorDiagnosis,
+        ),
+        (
+            |o| {
+                o.sensor.as_mut().unwrap().sample =
+                    Some(Err(DecodeError::OutOfRange { field: "M_tb" }))
+            },
+            FaultReason::SensorDiagnosis,
+        ),
+        (
+            |o| {
+                o.controller_fault = Some(sbw_core::control::Fault {
+                    signal: sbw_core::control::Signal::MTb,
+                    reason: sbw_core::control::FaultReason::OutOfRange,
+                })
+            },
+            FaultReason::Controller(sbw_core::control::Fault {
+                signal: sbw_core::control::Signal::MTb,
+                reason: sbw_core::control::FaultReason::OutOfRange,
+            }),
+        ),
+    ];
+    for (edit, want) in cases {
+        let (n, r) = trips_after(&mut sup(), |f| {
+            let mut o = f.obs();
+            edit(&mut o);
+            o
+        });
+        assert_eq!((n, r), (1, want), "{want}");
+    }
+}
+
+#[test]
+fn first_reason_is_latched_until_reset() {
+    let mut s = sup();
+    let mut feed = Feed::new();
+    s.observe(&feed.obs());
+    s.limit(-3.0);
+    let mut o = feed.obs();
+    o.bus_error = Some(BusError::BusOff);
+    let first = s.observe(&o).unwrap();
+    assert_eq!(first.tick, 1);
+    assert_eq!(first.at, MS * 2);
+    // A later, different problem does not replace it; healthy periods do
+    // not clear it.
+    let mut o = feed.obs();
+    o.feedback.as_mut().unwrap().theta_mot = f64::NAN;
+    assert_eq!(s.observe(&o), Some(first));
+    for _ in 0..100 {
+        assert_eq!(s.observe(&feed.obs()), Some(first));
+        s.limit(5.0);
+    }
+    assert_eq!(s.state(), SafeState::Disabled);
+    assert!(!s.limit(5.0).send);
+    s.reset();
+    assert_eq!((s.fault(), s.state()), (None, SafeState::Running));
+    assert_eq!(s.observe(&feed.obs()), None);
+    assert_eq!(s.limit(1.0).m_mot, 1.0);
+}
+
+#[test]
+fn the_ramp_follows_the_slope_from_a_negative_command_and_never_passes_nan() {
+    let mut s = Supervisor::new(SupervisorConfig {
+        ramp_slope: 50.0,
+        ..SupervisorConfig::default()
+    })
+    .unwrap();
+    s.limit(-1.0);
+    // A non-finite controller output trips and is never sent.
+    let o = s.limit(f64::NAN);
+    assert_eq!(
+        s.fault().unwrap().reason,
+        FaultReason::NonFinite(Signal::MMot)
+    );
+    assert_eq!(o.m_mot, -0.95);
+    let mut prev = o.m_mot;
+    let mut n = 1;
+    loop {
+        let o = s.limit(7.0);
+        assert!(o.m_mot.is_finite());
+        assert!((o.m_mot - prev).abs() <= 0.05 + 1e-12);
+        assert!(o.m_mot <= 0.0, "no overshoot through zero");
+        prev = o.m_mot;
+        n += 1;
+        if o.disable {
+            break;
+        }
+    }
+    assert_eq!(n, 20, "1 Nm at 50 Nm/s = 20 periods");
+    assert_eq!(prev, 0.0);
+}
