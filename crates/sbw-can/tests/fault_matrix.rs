@@ -171,7 +171,7 @@ fn run_row(
 ) -> Row {
     let mut b = Bench::running(drive);
     let t0 = b.s.bus().rig().next_tick();
-    let m0 = b.s.bus().rig().last().m_mot_applied;
+    let mut m0 = b.s.bus().rig().last().m_mot_applied;
     inject(&mut b);
     let mut detected: Option<(Duration, FaultReason)> = None;
     let mut zero: Option<Duration> = None;
@@ -180,6 +180,8 @@ fn run_row(
         let r = b.tick();
         if let (None, Some(f)) = (detected, r.fault) {
             detected = Some((r.at, f.reason));
+            // The torque the ramp starts from.
+            m0 = b.s.bus().rig().last().m_mot_applied;
         }
         let applied = b.s.bus().rig().last().m_mot_applied;
         if detected.is_some() && zero.is_none() && applied == 0.0 {
@@ -280,6 +282,22 @@ fn drop_feedback(b: &mut Bench, n: u32) {
         },
     );
     bus.drop_next(i, n);
+}
+
+fn set_status_drop(b: &mut Bench, p: f64) {
+    let id = match b.kind {
+        DriveKind::SensoWheel => sbw_can::codec::sensowheel::STATUS_ID,
+        DriveKind::ODrive => node().can_id(cmd::HEARTBEAT),
+    };
+    let bus = b.hil().virtual_bus().clone();
+    bus.set_faults(
+        b.hil().drive_index(),
+        Faults {
+            only: Some(Filter::exact(id)),
+            drop_probability: p,
+            ..Faults::NONE
+        },
+    );
 }
 
 fn sensor_bus(b: &mut Bench) -> (VirtualBus, sbw_can::bus::NodeIndex) {
@@ -451,6 +469,21 @@ fn matrix() -> Vec<Row> {
                 let bus = b.hil().virtual_bus().clone();
                 bus.set_bus_off(b.hil().host_index(), false);
             },
+        ));
+    }
+    for (d, bound_ms) in [(SW, 35 + 10), (OD, 350 + 100)] {
+        rows.push(run_row(
+            "drive status lost (0x210 / heartbeats)",
+            d,
+            "StatusTimeout",
+            Expect::Trips {
+                reason: |r| matches!(r, FaultReason::StatusTimeout),
+                // The timeout counts from the last status, which is up to
+                // one status period old at the injection.
+                bound_ms,
+            },
+            |b| set_status_drop(b, 1.0),
+            |b| set_status_drop(b, 0.0),
         ));
     }
     // Drive-specific rows.

@@ -31,7 +31,7 @@
 //! ```
 //! use std::time::Duration;
 //! use sbw_can::bus::VirtualBus;
-//! use sbw_can::clock::SimClock;
+//! use sbw_can::clock::{Clock, SimClock};
 //! use sbw_can::driver::{DriveError, MotorDriver, SensoWheel, SensoWheelConfig};
 //!
 //! // Nobody on the bus: bring-up fails after the configured timeout.

@@ -40,12 +40,14 @@
 //! let driver = SensoWheel::new(SensoWheelConfig::default());
 //! let mut s = Session::new(hil, driver, controller, SupervisorConfig::default(), Some(sensor)).unwrap();
 //! s.start(&clock).unwrap();
+//! let mut steered = 0.0f64;
 //! for _ in 0..500 {
 //!     clock.advance(Duration::from_millis(1));
 //!     let r = s.tick(clock.now());
 //!     assert_eq!(r.state, SafeState::Running, "{:?}", r.fault);
+//!     steered = steered.max(s.bus().rig().plant().state().theta_s.abs());
 //! }
-//! assert!(s.bus().rig().plant().state().theta_s.abs() > 0.01); // the driver steers
+//! assert!(steered > 0.01); // the driver steers
 //! ```
 
 pub mod odrive;

@@ -271,7 +271,7 @@ impl<B: CanBus> Rig<B> {
 /// ```
 /// use std::time::Duration;
 /// use sbw_can::bus::VirtualBus;
-/// use sbw_can::clock::SimClock;
+/// use sbw_can::clock::{Clock, SimClock};
 /// use sbw_can::driver::{MotorDriver, SensoWheel, SensoWheelConfig};
 /// use sbw_can::hil::{HilBus, PlantSim, PlantStart, VirtualDrive, VirtualSensoWheel};
 /// use sbw_core::driver::Excitation;
