@@ -12,8 +12,10 @@
 //!
 //! Times are simulated, in 1 ms periods. "Detected" counts from the period
 //! in which the first faulty (or missing) frame was due to the period that
-//! latched the fault (0 = the same period). "Torque 0" is when the torque
-//! the drive applies to the motor is zero, measured at the virtual drive.
+//! latched the fault (0 = the same period). "Motor torque 0" is the period
+//! from which on the torque the drive applies to the motor stays exactly
+//! zero, measured at the virtual drive (not what the host believes it
+//! sent); the ramp's start torque is the applied torque at detection.
 
 use std::fmt::Write as _;
 use std::time::Duration;
@@ -183,9 +185,12 @@ fn run_row(
             // The torque the ramp starts from.
             m0 = b.s.bus().rig().last().m_mot_applied;
         }
-        let applied = b.s.bus().rig().last().m_mot_applied;
-        if detected.is_some() && zero.is_none() && applied == 0.0 {
-            zero = Some(b.s.bus().rig().last().at);
+        // From when on the motor torque stays zero to the end of the run.
+        let last = b.s.bus().rig().last();
+        if last.m_mot_applied != 0.0 {
+            zero = None;
+        } else if zero.is_none() {
+            zero = Some(last.at);
         }
     }
     let ms = |d: Duration| (d.saturating_sub(t0)).as_millis() as u64;
@@ -222,9 +227,23 @@ fn run_row(
                     }
                 }
             }
-            match zero {
-                Some(z) => row.torque_zero = format!("{} ms (from {m0:+.2} Nm)", ms(z)),
-                None => errs.push("motor torque never reached 0".into()),
+            match (zero, detected) {
+                (Some(z), Some((at, r))) => {
+                    row.torque_zero = format!("{} ms (from {m0:+.2} Nm)", ms(z));
+                    // The ramp: |M| / (slope · T_s) periods after detection,
+                    // plus the bus's one-period delay and one for rounding;
+                    // on a dead bus the drive's watchdog instead.
+                    let slope = SupervisorConfig::default().ramp_slope;
+                    let limit = match (r, drive) {
+                        (FaultReason::Bus(_), DriveKind::SensoWheel) => 10 + 2,
+                        (FaultReason::Bus(_), DriveKind::ODrive) => 200 + 2,
+                        _ => ms(at) + (m0.abs() / (slope * 1e-3)).ceil() as u64 + 2,
+                    };
+                    if ms(z) > limit {
+                        errs.push(format!("torque zero after {} ms > {limit} ms", ms(z)));
+                    }
+                }
+                _ => errs.push("motor torque never reached 0".into()),
             }
             if b.s.supervisor().state() != SafeState::Disabled {
                 errs.push(format!("supervisor {}", b.s.supervisor().state()));
