@@ -1,7 +1,10 @@
 //! The closed loop over the virtual bus (controller ↔ driver ↔ codecs ↔
 //! virtual drive and torque sensor ↔ plant) equals the direct simulation
-//! `sbw_core::sim::ClosedLoop` with the same seed and a one-sample delay,
-//! within the codecs' quantisation.
+//! `sbw_core::sim::ClosedLoop` with the same seed and the same command
+//! latency, within the codecs' quantisation: the rig's default (the drive
+//! takes a command one ZOH sub-step after the host sent it) against
+//! `latency_substeps = 1`, and a drive that acts one whole period later
+//! against `delay_samples = 1`.
 //!
 //! # The tolerance, from the frames
 //!
@@ -55,9 +58,20 @@ const EXCITATION: Excitation = Excitation::Noise {
     cutoff_hz: 2.0,
 };
 
-fn options(limits: Limits) -> Options {
+/// The rig's command latency in sub-steps: its default, or a whole period.
+const LATENCY: u32 = 1;
+const FULL_PERIOD: u32 = 10;
+
+/// The direct simulation's options for a rig with `latency` sub-steps.
+fn options(limits: Limits, latency: u32) -> Options {
+    let (delay_samples, latency_substeps) = if latency == FULL_PERIOD {
+        (1, 0)
+    } else {
+        (0, latency)
+    };
     let mut o = Options {
-        delay_samples: 1,
+        delay_samples,
+        latency_substeps,
         limits,
         ..Options::default()
     };
@@ -67,6 +81,10 @@ fn options(limits: Limits) -> Options {
 }
 
 fn direct(kind: Kind, limits: Limits, n: usize) -> Vec<Sample> {
+    direct_with(kind, limits, n, LATENCY)
+}
+
+fn direct_with(kind: Kind, limits: Limits, n: usize, latency: u32) -> Vec<Sample> {
     let p = Params::start();
     let h = Haptic::<f64>::try_new(&p, &limits, kind).unwrap();
     let mut sim = ClosedLoop::new(
@@ -75,7 +93,7 @@ fn direct(kind: Kind, limits: Limits, n: usize) -> Vec<Sample> {
         Law::Haptic(h),
         EXCITATION,
         SEED,
-        options(limits),
+        options(limits, latency),
     )
     .unwrap();
     (0..n).map(|_| sim.step()).collect()
@@ -84,13 +102,17 @@ fn direct(kind: Kind, limits: Limits, n: usize) -> Vec<Sample> {
 type Run = Vec<(TickReport, RigSample)>;
 
 fn over_bus(kind: Kind, limits: Limits, drive: DriveKind, n: usize) -> Run {
+    over_bus_with(kind, limits, drive, n, LATENCY)
+}
+
+fn over_bus_with(kind: Kind, limits: Limits, drive: DriveKind, n: usize, latency: u32) -> Run {
     let p = Params::start();
     let plant = PlantSim::new(
         &p,
         Config::Impedance,
         EXCITATION,
         SEED,
-        &options(Limits::default()),
+        &options(Limits::default(), latency),
     )
     .unwrap();
     let clock = SimClock::new();
@@ -107,7 +129,9 @@ fn over_bus(kind: Kind, limits: Limits, drive: DriveKind, n: usize) -> Run {
         ),
     };
     let sensor = TorqueSensorConfig::DEFAULT;
-    let hil = HilBus::new(&bus, plant, virt, Some(sensor), PlantStart::Manual).unwrap();
+    let hil = HilBus::new(&bus, plant, virt, Some(sensor), PlantStart::Manual)
+        .unwrap()
+        .with_latency(latency);
     let h = Haptic::<f64>::try_new(&p, &limits, kind).unwrap();
     let mut s = Session::new(hil, driver, h, SupervisorConfig::default(), Some(sensor)).unwrap();
     s.start(&clock).unwrap();
@@ -134,7 +158,16 @@ struct Diff {
     rms_command: f64,
 }
 
+/// The rig reports the torque a drive applies from the period's start,
+/// the direct simulation the one that acts after the latency: with a
+/// sub-period latency the host's command of period k appears in the rig's
+/// sample k + 1, with a whole period in sample k of both.
 fn compare(d: &[Sample], b: &Run) -> Diff {
+    compare_with(d, b, LATENCY)
+}
+
+fn compare_with(d: &[Sample], b: &Run, latency: u32) -> Diff {
+    let shift = usize::from(latency != FULL_PERIOD);
     let mut x = Diff::default();
     let mut ss = 0.0;
     for (k, (s, (r, rig))) in d.iter().zip(b).enumerate() {
@@ -145,7 +178,9 @@ fn compare(d: &[Sample], b: &Run) -> Diff {
         max(&mut x.theta_meas, th - s.theta_mot);
         max(&mut x.m_tb_meas, m - s.m_tb);
         max(&mut x.command, r.controller - s.m_mot);
-        max(&mut x.applied, rig.m_mot_applied - s.m_mot_applied);
+        if let Some((_, next)) = b.get(k + shift) {
+            max(&mut x.applied, next.m_mot_applied - s.m_mot_applied);
+        }
         max(&mut x.plant_theta, rig.plant.theta_mot - s.plant.theta_mot);
         max(&mut x.plant_m_tb, rig.plant.m_tb - s.plant.m_tb);
         ss += s.m_mot * s.m_mot;
@@ -163,7 +198,7 @@ fn rig_limits() -> Limits {
 
 #[test]
 fn sensowheel_loop_over_the_bus_equals_the_direct_simulation() {
-    // 20 s of the position controller (stable with the one-sample delay).
+    // 20 s of the position controller.
     let n = 20_000;
     let d = direct(Kind::Position, rig_limits(), n);
     let b = over_bus(Kind::Position, rig_limits(), DriveKind::SensoWheel, n);
@@ -191,10 +226,28 @@ fn sensowheel_loop_over_the_bus_equals_the_direct_simulation() {
 }
 
 #[test]
+fn a_drive_acting_one_period_late_equals_the_one_sample_delay() {
+    let n = 10_000;
+    let d = direct_with(Kind::Position, rig_limits(), n, FULL_PERIOD);
+    let b = over_bus_with(
+        Kind::Position,
+        rig_limits(),
+        DriveKind::SensoWheel,
+        n,
+        FULL_PERIOD,
+    );
+    let x = compare_with(&d, &b, FULL_PERIOD);
+    println!("SENSO-Wheel, position control, whole-period latency: {x:?}");
+    assert!(x.rms_command > 0.1, "{x:?}");
+    assert!(x.command <= 1e-9 && x.applied <= 1e-9, "{x:?}");
+    assert!(x.plant_theta <= 1e-9 && x.plant_m_tb <= 1e-9, "{x:?}");
+}
+
+#[test]
 fn all_three_controllers_over_the_bus_equal_the_direct_simulation() {
-    // Open loop and torque control are unstable with a one-sample delay at
-    // the start gains (sbw-core's control docs): short runs, still long
-    // enough to drive the loop; position control for longer.
+    // The start gains' torque loop is only marginally stable at 1 kHz
+    // (sbw-core's control docs): short runs for open loop and torque
+    // control, still long enough to drive the loop; position for longer.
     for (kind, n) in [
         (Kind::OpenLoop, 1000),
         (Kind::Torque, 1000),

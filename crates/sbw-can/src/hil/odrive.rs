@@ -190,6 +190,22 @@ impl VirtualODrive {
         }
     }
 
+    /// The motor torque `M_mot` (paper sign) the axis sets for the input
+    /// torque it holds now (0 unless in closed-loop torque control): what
+    /// a command handled mid-period applies until the next
+    /// [`cycle`](Self::cycle).
+    #[must_use]
+    pub fn torque_now(&self) -> f64 {
+        if self.state == AxisState::ClosedLoopControl
+            && self.mode.control_mode == ControlMode::Torque
+        {
+            let lim = self.cfg.torque_limit;
+            -self.torque.clamp(-lim, lim)
+        } else {
+            0.0
+        }
+    }
+
     /// One 1 ms cycle: watchdog, cyclic frames for the reading `theta`
     /// \[rad\] and rate `omega` \[rad/s\]; returns `M_mot` (paper sign) to
     /// apply.
@@ -202,14 +218,7 @@ impl VirtualODrive {
                 self.inject_error(AxisError::WATCHDOG_TIMER_EXPIRED);
             }
         }
-        let tau = if self.state == AxisState::ClosedLoopControl
-            && self.mode.control_mode == ControlMode::Torque
-        {
-            let lim = self.cfg.torque_limit;
-            self.torque.clamp(-lim, lim)
-        } else {
-            0.0
-        };
+        let tau = -self.torque_now();
         if !self.silent {
             if now >= self.next_heartbeat {
                 let hb = Heartbeat {

@@ -114,18 +114,29 @@ impl PlantSim {
     /// clipped to the drive limit (non-finite → 0, as in `ClosedLoop`).
     /// Returns the torque applied.
     pub fn step(&mut self, m_mot: f64) -> f64 {
+        self.step_split(m_mot, m_mot, 0)
+    }
+
+    /// One period whose motor torque changes after `k` sub-steps:
+    /// `m_first` before, `m_rest` from sub-step `k` on (a drive taking a new
+    /// command mid-period), each clipped as in [`step`](Self::step).
+    /// Returns the torque applied at the end of the period.
+    pub fn step_split(&mut self, m_first: f64, m_rest: f64, k: u32) -> f64 {
         let lim = self.drive_limit;
-        let applied = if m_mot.is_finite() {
-            m_mot.clamp(-lim, lim)
-        } else {
-            0.0
+        let clip = |m: f64| {
+            if m.is_finite() {
+                m.clamp(-lim, lim)
+            } else {
+                0.0
+            }
         };
+        let (first, applied) = (clip(m_first), clip(m_rest));
         let t = self.time();
         self.k += 1;
         let dt = self.ts / f64::from(self.world.substeps());
         let config = self.config;
         let driver = &mut self.driver;
-        self.m_arm = self.world.step(applied, |i| {
+        self.m_arm = self.world.step_split(first, applied, k, |i| {
             let (v, r) = driver.sample(t + f64::from(i) * dt);
             match config {
                 Config::Impedance => WheelInput {

@@ -7,15 +7,23 @@
 //! # One rig period at `t_k`
 //!
 //! 1. The drive handles every frame received since the last period (the
-//!    host's command of period k−1, control frames, requests) and answers.
-//! 2. The sensors read the plant state `x_k` (one [`PlantSim::measure`]);
-//!    the drive runs its watchdog and sends its cyclic frames (feedback of
-//!    `x_k`), the torque sensor its E2E-protected `M_tb`.
-//! 3. The plant steps to `x_{k+1}` with the torque the drive applies.
+//!    host's command of period k−1, sent right after it read `x_{k−1}`,
+//!    control frames, requests) and answers.
+//! 2. The plant finishes the previous period, `x_{k−1}` → `x_k`: for the
+//!    first `latency` ZOH sub-steps with the torque the drive applied at
+//!    its last cycle, then with the torque of the command just handled —
+//!    the drive's current loop takes a CAN command at its next internal
+//!    cycle, not a whole period later ([`Rig::with_latency`]; default one
+//!    sub-step, 0.1 ms at the default 10 sub-steps).
+//! 3. The sensors read `x_k` (one [`PlantSim::measure`]); the drive runs
+//!    its watchdog and sends its cyclic frames (feedback of `x_k`), the
+//!    torque sensor its E2E-protected `M_tb`.
 //!
 //! A host that runs after the rig in the same instant therefore reads
-//! `x_k` and its command acts from `t_{k+1}`: exactly the one-sample
-//! transport delay of `ClosedLoop` with `delay_samples = 1`.
+//! `x_k`, and its command acts from `t_k + latency·T_s/n`: `ClosedLoop`
+//! with `latency_substeps = latency`. With `latency = n` (a whole period)
+//! it is exactly the one-sample transport delay of `ClosedLoop` with
+//! `delay_samples = 1`.
 //!
 //! # When the plant starts
 //!
@@ -61,6 +69,16 @@ impl VirtualDrive {
         }
     }
 
+    /// The motor torque `M_mot` its current loop sets now for the command
+    /// it holds, at motor angle `theta` and rate `omega`.
+    #[must_use]
+    pub fn torque_now(&self, theta: f64, omega: f64) -> f64 {
+        match self {
+            VirtualDrive::SensoWheel(d) => d.torque(theta, omega),
+            VirtualDrive::ODrive(d) => d.torque_now(),
+        }
+    }
+
     /// Is torque on?
     #[must_use]
     pub fn is_on(&self) -> bool {
@@ -100,7 +118,8 @@ pub struct RigSample {
     pub plant: sbw_core::sim::PlantState,
     /// What the sensors read `(θ_mot, M_tb)`.
     pub reading: (f64, f64),
-    /// The motor torque applied during the period (after the drive limit).
+    /// The motor torque the drive applies from the period's start until a
+    /// new command acts (after the drive limit).
     pub m_mot_applied: f64,
     /// Whether the plant stepped.
     pub stepped: bool,
@@ -118,6 +137,14 @@ pub struct Rig<B: CanBus> {
     start: PlantStart,
     started: bool,
     last: RigSample,
+    /// Sub-steps of the next period before a newly handled command acts.
+    latency: u32,
+    /// The plant owes the period that began at the last tick.
+    owed: bool,
+    /// The torque the drive applied at its last cycle, and the motor angle
+    /// and rate it saw there.
+    m_last: f64,
+    motion_last: (f64, f64),
 }
 
 impl<B: CanBus> Rig<B> {
@@ -145,7 +172,28 @@ impl<B: CanBus> Rig<B> {
             started: start == PlantStart::Immediately,
             start,
             last: RigSample::default(),
+            latency: 1,
+            owed: false,
+            m_last: 0.0,
+            motion_last: (0.0, 0.0),
         }
+    }
+
+    /// How many ZOH sub-steps into a period a command handled at its start
+    /// takes effect (module docs): 1 (the default) for a drive whose
+    /// current loop picks up a CAN command at its next internal cycle, the
+    /// plant's sub-step count for a drive that acts on it one whole period
+    /// later; clamped to that count.
+    #[must_use]
+    pub fn with_latency(mut self, substeps: u32) -> Self {
+        self.latency = substeps;
+        self
+    }
+
+    /// The latency in sub-steps ([`Rig::with_latency`]).
+    #[must_use]
+    pub fn latency(&self) -> u32 {
+        self.latency
     }
 
     /// The time of the next period.
@@ -222,10 +270,18 @@ impl<B: CanBus> Rig<B> {
                 Err(_) => break,
             }
         }
+        // 2. Finish the period that began at the last tick: the drive's
+        //    last-cycle torque for `latency` sub-steps, then the torque of
+        //    what it just handled.
+        if self.owed {
+            let (theta, omega) = self.motion_last;
+            let m_new = self.drive.torque_now(theta, omega);
+            self.plant.step_split(self.m_last, m_new, self.latency);
+        }
         if self.start == PlantStart::OnEnable && self.drive.is_on() {
             self.started = true;
         }
-        // 2. Sensors and cyclic frames.
+        // 3. Sensors and cyclic frames on x_k.
         let state = self.plant.state();
         let reading = if self.started {
             self.plant.measure()
@@ -238,9 +294,16 @@ impl<B: CanBus> Rig<B> {
         if let Some((s, b)) = &mut self.sensor {
             s.cycle(reading.1, b);
         }
-        // 3. The plant.
-        let applied = if self.started {
-            self.plant.step(m_mot)
+        // The plant steps through [t_k, t_k+1) at the next tick, when the
+        // host's command of this period is known.
+        self.owed = self.started;
+        self.m_last = m_mot;
+        self.motion_last = (reading.0, state.omega_mot);
+        let lim = self.plant.drive_limit();
+        let applied = if !self.started {
+            0.0
+        } else if m_mot.is_finite() {
+            m_mot.clamp(-lim, lim)
         } else {
             0.0
         };
@@ -338,6 +401,13 @@ impl HilBus {
             drive_index,
             sensor_index,
         })
+    }
+
+    /// The rig's command latency in sub-steps ([`Rig::with_latency`]).
+    #[must_use]
+    pub fn with_latency(mut self, substeps: u32) -> Self {
+        self.rig = self.rig.with_latency(substeps);
+        self
     }
 
     /// The rig.

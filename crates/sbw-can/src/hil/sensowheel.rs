@@ -191,6 +191,29 @@ impl VirtualSensoWheel {
         }
     }
 
+    /// The drive's torque τ for the command it holds, at motor angle
+    /// `theta` and rate `omega` (0 unless ON).
+    fn tau(&self, theta: f64, omega: f64) -> f64 {
+        if self.state == DriveState::On {
+            let c = &self.command;
+            let passive = c.friction * omega.signum() * f64::from(u8::from(omega != 0.0))
+                + c.damping * omega
+                + c.stiffness * theta;
+            let lim = self.torque_limit * self.cfg.rated_torque;
+            (c.torque - passive).clamp(-lim, lim)
+        } else {
+            0.0
+        }
+    }
+
+    /// The motor torque `M_mot` (paper sign) the drive's current loop sets
+    /// for the command it holds now, at `theta`, `omega`: what a command
+    /// handled mid-period applies until the next [`cycle`](Self::cycle).
+    #[must_use]
+    pub fn torque(&self, theta: f64, omega: f64) -> f64 {
+        -self.tau(theta, omega)
+    }
+
     /// The cyclic part of one 1 ms cycle: the watchdog, then the feedback
     /// of the reading `theta` \[rad\] and rate `omega` \[rad/s\]; returns the
     /// motor torque `M_mot` (paper sign) to apply this cycle.
@@ -202,16 +225,7 @@ impl VirtualSensoWheel {
                 self.trip(ErrorFlags::CAN_WATCHDOG, bus);
             }
         }
-        let tau = if self.state == DriveState::On {
-            let c = &self.command;
-            let passive = c.friction * omega.signum() * f64::from(u8::from(omega != 0.0))
-                + c.damping * omega
-                + c.stiffness * theta;
-            let lim = self.torque_limit * self.cfg.rated_torque;
-            (c.torque - passive).clamp(-lim, lim)
-        } else {
-            0.0
-        };
+        let tau = self.tau(theta, omega);
         if !self.silent {
             let fb = Feedback {
                 position: theta + self.position_offset,

@@ -41,6 +41,13 @@ pub struct Options {
     pub oversampling: u32,
     /// Transport delay between command and actuation: 0 or 1 period.
     pub delay_samples: u8,
+    /// Sub-period latency: the command reaching the motor this period acts
+    /// from sub-step `latency_substeps` on (the previous one before it),
+    /// `0..=oversampling` (default 0). A drive whose current loop takes a
+    /// CAN command at its next internal cycle has a latency of about one
+    /// sub-step; `latency_substeps = oversampling` is one full period, the
+    /// same as `delay_samples = 1`.
+    pub latency_substeps: u32,
     /// The drive's own torque limit \[Nm\] applied to what reaches the motor
     /// (default 7.5, the rated torque).
     pub drive_limit: f64,
@@ -55,6 +62,7 @@ impl Default for Options {
         Options {
             oversampling: 10,
             delay_samples: 0,
+            latency_substeps: 0,
             drive_limit: 7.5,
             sensors: Sensors::rig(0),
             limits: Limits::default(),
@@ -208,6 +216,9 @@ pub struct ClosedLoop<T: Real> {
     ts: f64,
     k: u64,
     pending: f64,
+    /// The torque applied at the end of the previous period (held for the
+    /// first `latency_substeps` sub-steps).
+    applied_before: f64,
     muted: bool,
     /// A one-period replacement of the sensor reading (fault injection).
     forced: Option<(f64, f64)>,
@@ -233,6 +244,9 @@ impl<T: Real> ClosedLoop<T> {
         if options.delay_samples > 1 {
             return Err(SimError::BadOption("delay_samples"));
         }
+        if options.latency_substeps > options.oversampling {
+            return Err(SimError::BadOption("latency_substeps"));
+        }
         if !(options.drive_limit > 0.0) || !options.drive_limit.is_finite() {
             return Err(SimError::BadOption("drive_limit"));
         }
@@ -256,6 +270,7 @@ impl<T: Real> ClosedLoop<T> {
             ts: p.ts,
             k: 0,
             pending: 0.0,
+            applied_before: 0.0,
             muted: false,
             forced: None,
             seed,
@@ -397,7 +412,9 @@ impl<T: Real> ClosedLoop<T> {
         let wheel_driven = !matches!(self.law, Law::Motor) && !self.muted;
         let driver = &mut self.driver;
         let mut first = WheelInput::default();
-        let m_arm = self.world.step(applied, |i| {
+        let before = core::mem::replace(&mut self.applied_before, applied);
+        let latency = self.options.latency_substeps;
+        let m_arm = self.world.step_split(before, applied, latency, |i| {
             let u = if wheel_driven {
                 let (v, r) = driver.sample(t + f64::from(i) * dt);
                 match config {
@@ -464,6 +481,48 @@ mod tests {
         let mid = sim.plant_state();
         sim.set_config(Config::Impedance).unwrap();
         assert_eq!(sim.plant_state(), mid);
+    }
+
+    #[test]
+    fn a_full_period_of_latency_is_the_one_sample_delay() {
+        let p = Params::start();
+        let run = |delay: u8, latency: u32| {
+            let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Position).unwrap();
+            let o = Options {
+                delay_samples: delay,
+                latency_substeps: latency,
+                ..Options::default()
+            };
+            let mut sim = lp(Law::Haptic(h), Config::Impedance, SINE, o);
+            (0..800)
+                .map(|_| sim.step().plant)
+                .collect::<std::vec::Vec<_>>()
+        };
+        assert_eq!(run(0, 10), run(1, 0));
+        assert_eq!(run(0, 0), run(0, 0));
+        // One sub-step of latency sits between the two, closer to none.
+        let (a, b, c) = (run(0, 0), run(0, 1), run(1, 0));
+        let d = |x: &[PlantState], y: &[PlantState]| {
+            x.iter()
+                .zip(y)
+                .map(|(u, v)| (u.theta_mot - v.theta_mot).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(
+            d(&a, &b) > 0.0 && d(&a, &b) < 0.3 * d(&a, &c),
+            "{} {}",
+            d(&a, &b),
+            d(&a, &c)
+        );
+        let bad = Options {
+            latency_substeps: 11,
+            ..Options::default()
+        };
+        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Position).unwrap();
+        assert_eq!(
+            ClosedLoop::new(&p, Config::Impedance, Law::Haptic(h), SINE, 0, bad).unwrap_err(),
+            SimError::BadOption("latency_substeps")
+        );
     }
 
     #[test]

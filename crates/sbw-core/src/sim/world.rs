@@ -109,10 +109,26 @@ impl World {
     /// sub-step `i` from `wheel(i)`. Returns the arm torque `M_arm` at the
     /// start of the period (the input for `Rigid`, eq. (4) for `Impedance`,
     /// 0 hands-off).
-    pub fn step(&mut self, m_mot: f64, mut wheel: impl FnMut(u32) -> WheelInput) -> f64 {
+    pub fn step(&mut self, m_mot: f64, wheel: impl FnMut(u32) -> WheelInput) -> f64 {
+        self.step_split(m_mot, m_mot, 0, wheel)
+    }
+
+    /// One controller period in which the motor torque changes after `k`
+    /// sub-steps: `m_first` for sub-steps `0..k`, `m_rest` from `k` on (a
+    /// drive that takes a new command `k` sub-steps into the period; `k`
+    /// beyond the sub-step count holds `m_first` throughout). Returns
+    /// `M_arm` as [`World::step`].
+    pub fn step_split(
+        &mut self,
+        m_first: f64,
+        m_rest: f64,
+        k: u32,
+        mut wheel: impl FnMut(u32) -> WheelInput,
+    ) -> f64 {
+        let m = |i: u32| if i < k { m_first } else { m_rest };
         match self {
             World::HandsOff(w) => {
-                w.step_with(|i| [wheel(i).primary, m_mot]);
+                w.step_with(|i| [wheel(i).primary, m(i)]);
                 0.0
             }
             World::Rigid(w) => {
@@ -122,14 +138,14 @@ impl World {
                     if i == 0 {
                         m_arm = u;
                     }
-                    [u, m_mot]
+                    [u, m(i)]
                 });
                 m_arm
             }
             World::Impedance(w) => {
                 let y = w.step_with(|i| {
                     let u = wheel(i);
-                    [u.primary, u.rate, m_mot]
+                    [u.primary, u.rate, m(i)]
                 });
                 y[out::M_ARM]
             }
