@@ -8,8 +8,8 @@
 //! Python thread may write to an array it shares with us).
 
 use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
-use numpy::ndarray::{Array2, ArrayViewD, Ix2};
-use numpy::{IntoPyArray, PyArray2};
+use numpy::ndarray::{Array2, ArrayD, ArrayViewD, Ix2, IxDyn};
+use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 
 use crate::error::ArgError;
@@ -97,6 +97,40 @@ pub fn matrix_to_pyarray<'py, R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
 /// Rows of six as an `n × 6` float64 array.
 pub fn rows_to_pyarray<'py>(py: Python<'py>, rows: &[[f64; 6]]) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((rows.len(), 6), |(i, j)| rows[i][j]).into_pyarray(py)
+}
+
+/// Any-dimensional array as its values (logical order) and shape, rejecting
+/// non-finite entries.
+pub fn to_vec_finite(
+    arg: &'static str,
+    a: &ArrayViewD<'_, f64>,
+) -> Result<(Vec<f64>, Vec<usize>), ArgError> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(ArgError::new(
+            arg,
+            "contains non-finite values (NaN or inf)",
+        ));
+    }
+    Ok((a.iter().copied().collect(), a.shape().to_vec()))
+}
+
+/// Complex values in logical order as a new complex128 array of `shape`.
+pub fn complex_to_pyarray<'py>(
+    py: Python<'py>,
+    values: Vec<Complex64>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<Complex64>>> {
+    let a = ArrayD::from_shape_vec(IxDyn(shape), values)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// Complex values as a new 1-D complex128 array.
+pub fn complex_vec_to_pyarray<'py>(
+    py: Python<'py>,
+    values: Vec<Complex64>,
+) -> Bound<'py, PyArray1<Complex64>> {
+    values.into_pyarray(py)
 }
 
 #[cfg(test)]

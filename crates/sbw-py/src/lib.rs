@@ -26,13 +26,18 @@ use sbw_core::plant::{self, Config};
 use sbw_core::sim::Trace;
 use sbw_core::statespace::StateSpace;
 
+pub mod analysis;
 pub mod arrays;
 pub mod design;
 pub mod discretize;
 pub mod error;
 pub mod params;
+mod py_analysis;
+mod py_sysid;
 pub mod simulate;
 pub mod sosfilt;
+pub mod sweeps;
+pub mod sysid;
 
 use error::{one_of, ArgError};
 
@@ -40,7 +45,7 @@ use error::{one_of, ArgError};
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// An array-like input, converted like `numpy.asarray(x, dtype=float)`.
-type ArrayIn<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+pub(crate) type ArrayIn<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
 /// A float64 matrix output.
 type Matrix<'py> = Bound<'py, PyArray2<f64>>;
 /// `(A, B, C, D)`.
@@ -570,6 +575,20 @@ fn simulate_py<'py>(
     Ok(out)
 }
 
+/// Parse and validate a TOML parameter file's text (the format of
+/// ``sbw --params FILE``) into a params dict.
+///
+/// Raises
+/// ------
+/// ValueError
+///     A TOML syntax error, an unknown or missing key, or an invalid value
+///     (the message names it).
+#[pyfunction]
+fn params_from_toml<'py>(py: Python<'py>, text: Cow<'_, str>) -> PyResult<Bound<'py, PyDict>> {
+    let p = Params::from_toml(&text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    params::to_dict(py, &p)
+}
+
 /// Native core of the `sbw` package (import `sbw`, not this module).
 #[pymodule]
 fn _sbw(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -584,5 +603,22 @@ fn _sbw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sos_filter, m)?)?;
     m.add_function(wrap_pyfunction!(sosfilt_py, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
+    m.add_function(wrap_pyfunction!(params_from_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::loop_freqresp, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::loop_state_space, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::margins, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::bandwidth_py, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::loop_bandwidth, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::haptic_state_space, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::tracking, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::fig4b, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::fig4c, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::fig5, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::fig6, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sysid::welch, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sysid::csd, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sysid::coherence, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sysid::h1, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sysid::identify, m)?)?;
     Ok(())
 }

@@ -29,11 +29,43 @@ simulate
     law, virtual driver) as a dict of time series named like the MCAP log;
     its linear case equals ``scipy.signal.dlsim`` of the same discrete
     interconnection.
+params_from_toml
+    A TOML parameter file (``sbw --params FILE``) as a params dict.
+loop_freqresp, loop_state_space, margins, bandwidth, loop_bandwidth
+    The loops of SPEC §5 (``L_O``, ``L_in_M``, ``L_o_M``, ``L_in_theta``,
+    ``L_o_theta``, ``L_d_<controller>``): frequency response, state space,
+    phase / gain / delay margins, closed-loop bandwidth; checked against
+    python-control's ``stability_margins`` and ``bandwidth``.
+haptic_state_space, tracking
+    The full haptic closed loop of a controller and its tracking functions.
+fig4b, fig4c, fig5, fig6
+    The data of the paper's figures (as ``sbw analyze --sweep``).
+welch, csd, coherence, h1, identify
+    System identification (SPEC §6): Welch spectra equal to scipy's, the H1
+    estimate with coherence, the weighted gain/phase fit of ``J_mot``,
+    ``b_mot`` for the paper's three tests.
+
+``python -m sbw.report --out DIR`` draws the figures (needs matplotlib).
 """
 
 from ._sbw import (
     __version__,
+    bandwidth,
+    coherence,
+    csd,
     discretize,
+    fig4b,
+    fig4c,
+    fig5,
+    fig6,
+    h1,
+    haptic_state_space,
+    identify,
+    loop_bandwidth,
+    loop_freqresp,
+    loop_state_space,
+    margins,
+    params_from_toml,
     plant_state_space,
     preset,
     presets,
@@ -41,8 +73,10 @@ from ._sbw import (
     sos_filter,
     sos_reference,
     sosfilt,
+    tracking,
     validate,
     version,
+    welch,
 )
 from ._types import (
     ChirpExcitationDict,
@@ -71,7 +105,22 @@ __all__ = [
     "StepExcitationDict",
     "TorqueGainsDict",
     "__version__",
+    "bandwidth",
+    "coherence",
+    "csd",
     "discretize",
+    "fig4b",
+    "fig4c",
+    "fig5",
+    "fig6",
+    "h1",
+    "haptic_state_space",
+    "identify",
+    "loop_bandwidth",
+    "loop_freqresp",
+    "loop_state_space",
+    "margins",
+    "params_from_toml",
     "plant_state_space",
     "preset",
     "presets",
@@ -79,6 +128,8 @@ __all__ = [
     "sos_filter",
     "sos_reference",
     "sosfilt",
+    "tracking",
     "validate",
     "version",
+    "welch",
 ]

@@ -1,0 +1,180 @@
+//! The data of the paper's Figs. 4b, 4c, 5 and 6, computed with the same
+//! `sbw_core::analysis` calls as `sbw analyze --sweep` (`src/cli/analyze.rs`)
+//! and on the same default grids, returned as arrays.
+
+use nalgebra::Complex;
+
+use sbw_core::analysis::bandwidth::loop_bandwidth_hz;
+use sbw_core::analysis::closedloop::{contact_margins, haptic_loop};
+use sbw_core::analysis::loops::{Loop, LoopSpec};
+use sbw_core::analysis::margins::loop_margins;
+use sbw_core::analysis::{blocks, AnalysisError, Arm, Domain};
+use sbw_core::control::Kind;
+use sbw_core::params::Params;
+
+/// `n` evenly spaced values from `a` to `b` (numpy's `linspace`).
+#[must_use]
+pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    match n {
+        0 => Vec::new(),
+        1 => vec![a],
+        _ => (0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+            .collect(),
+    }
+}
+
+/// The CLI's grids.
+pub mod defaults {
+    /// Fig. 4b: `J_arm` \[kg m²\] from 0 to 0.15 (SPEC §7 range), 31 points.
+    pub const J_ARM: (f64, f64, usize) = (0.0, 0.15, 31);
+    /// Fig. 4c: `c_arm` \[Nm/rad\] from 0 to 100, 21 points.
+    pub const C_ARM: (f64, f64, usize) = (0.0, 100.0, 21);
+    /// Fig. 5: `K_p,θ` 10..100 and `K_d,θ` 0.5..5, 10 × 10.
+    pub const KP: (f64, f64, usize) = (10.0, 100.0, 10);
+    /// See [`KP`].
+    pub const KD: (f64, f64, usize) = (0.5, 5.0, 10);
+    /// Fig. 6: 0.1 Hz to 100 Hz, 121 log-spaced points.
+    pub const HZ: (f64, f64, usize) = (0.1, 100.0, 121);
+}
+
+/// A bandwidth that does not exist is NaN in the arrays.
+fn or_nan(v: Option<f64>) -> f64 {
+    v.unwrap_or(f64::NAN)
+}
+
+/// A phase margin without a crossover is infinite (python-control's ∞).
+fn or_inf(v: Option<f64>) -> f64 {
+    v.unwrap_or(f64::INFINITY)
+}
+
+/// Fig. 4b: bandwidth of `L_in,M` and `L_in,θ` closed (continuous, arm
+/// rigid) at each `J_arm` \[Hz\].
+pub fn fig4b(p: &Params, j_arm: &[f64]) -> Result<[Vec<f64>; 2], AnalysisError> {
+    let mut out: [Vec<f64>; 2] = Default::default();
+    for &j in j_arm {
+        let mut q = *p;
+        q.arm.j_arm = j;
+        for (i, l) in [Loop::InM, Loop::InTheta].into_iter().enumerate() {
+            let spec = LoopSpec::new(l, Arm::Rigid, Domain::Continuous, 0);
+            out[i].push(or_nan(loop_bandwidth_hz(&q, &spec)?));
+        }
+    }
+    Ok(out)
+}
+
+/// Fig. 4c: phase margin of `L_d` (24) \[deg\] at each `c_arm`, indexed
+/// `[kind][arm]` over [`Kind::ALL`] × [`Arm::ALL`].
+pub fn fig4c(p: &Params, c_arm: &[f64]) -> Result<Vec<Vec<Vec<f64>>>, AnalysisError> {
+    let mut out = vec![vec![Vec::with_capacity(c_arm.len()); 2]; 3];
+    for &c in c_arm {
+        let mut q = *p;
+        q.arm.c_arm = c;
+        for (i, k) in Kind::ALL.into_iter().enumerate() {
+            for (j, arm) in Arm::ALL.into_iter().enumerate() {
+                out[i][j].push(or_inf(contact_margins(&q, k, arm)?.pm_deg));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Fig. 5 on a `kp × kd` grid (row-major, `kp` the row), `K_i,θ = K_d2,θ = 0`:
+/// bandwidth \[Hz\] and phase margin \[deg\] of `L_in,θ`, each `[none, rigid]`.
+pub struct Fig5 {
+    /// Bandwidth per arm setting.
+    pub bw_hz: [Vec<f64>; 2],
+    /// Phase margin per arm setting.
+    pub pm_deg: [Vec<f64>; 2],
+}
+
+/// See [`Fig5`].
+pub fn fig5(p: &Params, kp: &[f64], kd: &[f64]) -> Result<Fig5, AnalysisError> {
+    let mut f = Fig5 {
+        bw_hz: Default::default(),
+        pm_deg: Default::default(),
+    };
+    for &a in kp {
+        for &b in kd {
+            let mut q = *p;
+            q.gains.position.kp = a;
+            q.gains.position.kd = b;
+            q.gains.position.ki = 0.0;
+            q.gains.position.kd2 = 0.0;
+            for (i, arm) in Arm::ALL.into_iter().enumerate() {
+                let spec = LoopSpec::new(Loop::InTheta, arm, Domain::Continuous, 0);
+                f.bw_hz[i].push(or_nan(loop_bandwidth_hz(&q, &spec)?));
+                f.pm_deg[i].push(or_inf(loop_margins(&q, &spec)?.pm_deg));
+            }
+        }
+    }
+    Ok(f)
+}
+
+/// Fig. 6 at `hz`: per controller ([`Kind::ALL`]) the tracking functions
+/// `[haptic, θ_mot/M_tb, ω_mot/M_tb]`, and the references `G_ref`,
+/// `s G_ref` (continuous, `arm`).
+pub struct Fig6 {
+    /// `[kind][function][frequency]`.
+    pub tracking: Vec<[Vec<Complex<f64>>; 3]>,
+    /// `G_ref(j 2π f)`.
+    pub g_ref: Vec<Complex<f64>>,
+    /// `j 2π f G_ref(j 2π f)`.
+    pub s_g_ref: Vec<Complex<f64>>,
+}
+
+/// See [`Fig6`].
+pub fn fig6(p: &Params, arm: Arm, hz: &[f64]) -> Result<Fig6, AnalysisError> {
+    let gref = blocks::g_ref(p, Domain::Continuous)?;
+    let mut f = Fig6 {
+        tracking: Vec::new(),
+        g_ref: Vec::new(),
+        s_g_ref: Vec::new(),
+    };
+    for &h in hz {
+        let w = 2.0 * core::f64::consts::PI * h;
+        let g = gref.freqresp_siso(w)?;
+        f.g_ref.push(g);
+        f.s_g_ref.push(g * Complex::new(0.0, w));
+    }
+    for k in Kind::ALL {
+        let hl = haptic_loop(p, k, arm, Domain::Continuous, 0)?;
+        let mut t: [Vec<Complex<f64>>; 3] = Default::default();
+        for &h in hz {
+            let r = hl.tracking(2.0 * core::f64::consts::PI * h)?;
+            t[0].push(r.haptic);
+            t[1].push(r.theta_per_m_tb);
+            t[2].push(r.omega_per_m_tb);
+        }
+        f.tracking.push(t);
+    }
+    Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linspace_is_numpys() {
+        assert_eq!(linspace(0.0, 1.0, 3), vec![0.0, 0.5, 1.0]);
+        assert_eq!(linspace(2.0, 5.0, 1), vec![2.0]);
+        assert!(linspace(0.0, 1.0, 0).is_empty());
+    }
+
+    #[test]
+    fn fig4b_at_the_preset_arm_is_the_controller_bandwidth() {
+        let p = Params::start();
+        let [t, q] = fig4b(&p, &[p.arm.j_arm]).unwrap();
+        let bt = sbw_core::analysis::bandwidth::controller_bandwidth(
+            &p,
+            sbw_core::analysis::bandwidth::Controller::Torque,
+            Arm::Rigid,
+            Domain::Continuous,
+            0,
+        )
+        .unwrap();
+        assert_eq!(t[0], bt.hz.unwrap());
+        assert!(q[0] > 0.0);
+    }
+}
