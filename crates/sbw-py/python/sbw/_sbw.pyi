@@ -4,7 +4,7 @@ Type stubs, written by hand and checked against the extension with
 ``python -m mypy.stubtest sbw``.
 """
 
-from typing import Literal, overload
+from typing import Any, Literal, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -21,6 +21,22 @@ _Realisation = Literal["df2t", "df1", "svf"]
 _Controller = Literal["open", "open_loop", "torque", "position", "none", "reference", "motor"]
 _Excitation = Literal["step", "sine", "chirp", "multisine", "noise"]
 _Sensors = Literal["rig", "ideal"]
+_C128 = npt.NDArray[np.complex128]
+_Loop = Literal[
+    "L_O",
+    "L_in_M",
+    "L_o_M",
+    "L_in_theta",
+    "L_o_theta",
+    "L_d_open_loop",
+    "L_d_torque",
+    "L_d_position",
+]
+_Arm = Literal["none", "rigid"]
+_Domain = Literal["continuous", "discrete"]
+_Haptic = Literal["open", "open_loop", "torque", "position"]
+_Window = Literal["hann", "boxcar"]
+_Detrend = Literal["constant", "linear", False]
 
 __all__ = [
     "__version__",
@@ -34,6 +50,23 @@ __all__ = [
     "sos_filter",
     "sosfilt",
     "simulate",
+    "params_from_toml",
+    "loop_freqresp",
+    "loop_state_space",
+    "margins",
+    "bandwidth",
+    "loop_bandwidth",
+    "haptic_state_space",
+    "tracking",
+    "fig4b",
+    "fig4c",
+    "fig5",
+    "fig6",
+    "welch",
+    "csd",
+    "coherence",
+    "h1",
+    "identify",
 ]
 
 __version__: str
@@ -397,4 +430,623 @@ def simulate(
       otherwise); ``excitation.m_arm``: the arm torque [Nm];
     - ``plant.theta_s``, ``plant.omega_s``, ``plant.theta_mot``,
       ``plant.omega_mot``, ``plant.m_tb``: the true plant signals.
+    """
+
+def params_from_toml(text: str) -> ParamsDict:
+    """Parse and validate a TOML parameter file's text (the format of
+    ``sbw --params FILE``) into a params dict.
+
+    Raises
+    ------
+    ValueError
+        A TOML syntax error, an unknown or missing key, or an invalid value
+        (the message names it).
+    """
+
+def loop_freqresp(
+    params: ParamsDict,
+    loop: _Loop,
+    arm: _Arm,
+    omega: npt.ArrayLike,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> _C128:
+    """Frequency response of a loop transfer function of SPEC §5.
+
+    The characteristic equation of every loop is ``1 + L = 0``: ``L`` is the
+    return ratio broken at the motor-torque command.
+
+    Parameters
+    ----------
+    params
+        A params dict (see :func:`validate`).
+    loop
+        ``"L_O"`` (12), ``"L_in_M"`` (20), ``"L_o_M"`` (22), ``"L_in_theta"``
+        (35), ``"L_o_theta"`` (37), or the contact loop ``L_d`` (24) of one
+        controller: ``"L_d_open_loop"``, ``"L_d_torque"``, ``"L_d_position"``
+        (continuous only).
+    arm
+        ``"none"`` (hands off, ``J_w = J_s``) or ``"rigid"``
+        (``J_w = J_s + J_arm``).
+    omega
+        Frequencies [rad/s], any shape, finite.
+    domain
+        ``"continuous"`` (``s = jω``, the design) or ``"discrete"``
+        (``z = e^{jωT_s}``: ZOH plant, the controller as the firmware
+        realises it).
+    delay_samples
+        Samples of command delay ``z^-n`` (discrete only), ``0..=16``.
+
+    Returns
+    -------
+    L
+        complex128 array of the shape of ``omega``.
+
+    Raises
+    ------
+    ValueError
+        An unknown name, a delay in the continuous domain, a frequency at a
+        pole or non-finite, invalid ``params``. The message names the argument.
+    """
+
+def loop_state_space(
+    params: ParamsDict,
+    loop: _Loop,
+    arm: _Arm,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> tuple[_F64, _F64, _F64, _F64, float | None]:
+    """A loop transfer function of SPEC §5 as a SISO state space.
+
+    The same model :func:`loop_freqresp` and :func:`margins` evaluate, as the
+    interconnection of the plant and the controller parts (no cancelled
+    states: ``L_in_M`` uses the 3-state torque channel). Arguments as in
+    :func:`loop_freqresp`.
+
+    Returns
+    -------
+    A, B, C, D, dt
+        float64 arrays of shapes ``(n, n), (n, 1), (1, n), (1, 1)`` and the
+        sample time [s] (``None`` for ``domain="continuous"``).
+
+    Raises
+    ------
+    ValueError
+        As :func:`loop_freqresp`.
+    """
+
+def margins(
+    params: ParamsDict,
+    loop: _Loop,
+    arm: _Arm,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> dict[str, Any]:
+    """Stability margins of a loop of SPEC §5, as ``sbw analyze --json``.
+
+    Definitions (SPEC §5): the phase margin of a gain crossover
+    (``|L| = 1``) is ``180° − |∠L|`` with ``∠L`` in ``(−180°, 180°]``; the
+    loop's is the smallest over all crossovers (the one python-control's
+    ``stability_margins`` reports, up to its sign). Gain margins
+    ``−20 log10 |L|`` over the phase crossovers (``∠L = 180°``): the upper
+    one is the smallest positive, the lower one the negative closest to
+    0 dB. Stability is from the closed-loop eigenvalues, never from margins.
+    Arguments as in :func:`loop_freqresp`.
+
+    Returns
+    -------
+    margins
+        dict with the keys of the JSON loop objects ``name``, ``arm``,
+        ``domain``, ``delay_samples``, ``pm_deg``, ``gm_upper_db``,
+        ``gm_lower_db``, ``crossover_hz``, ``stable``, ``crossings`` (a list
+        of ``{"hz", "pm_deg", "phase_deg", "delay_margin_s"}``), and
+        ``delay_margin_s`` (smallest over crossovers, stable loops only)
+        [s], ``gm_upper_hz``, ``gm_lower_hz``, ``closed_loop_unstable`` (the
+        number of unstable closed-loop eigenvalues), ``phase_crossings`` (a
+        list of ``{"hz", "gm_db", "direction"}``) and ``nyquist`` (the
+        Nyquist count ``{"encirclements", "open_loop_unstable",
+        "poles_at_origin", "predicted_unstable"}``, ``None`` where it cannot
+        be formed). A margin that does not exist (no crossover: infinite) is
+        ``None``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`loop_freqresp`.
+    """
+
+def bandwidth(
+    params: ParamsDict,
+    controller: Literal["torque", "position"],
+    arm: _Arm,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> float | None:
+    """Closed-loop bandwidth of a controller [Hz] (SPEC §5).
+
+    The first frequency where ``|T(jω)|`` drops below ``|T(0)|/√2`` with
+    ``T = L/(1 + L)`` of the controller's inner loop: ``L_in_M`` (20) for
+    ``"torque"``, ``L_in_theta`` (35) for ``"position"``. (python-control's
+    ``bandwidth(T, dbdrop)`` with ``dbdrop = 20 log10(1/√2)`` is the same.)
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    controller
+        ``"torque"`` or ``"position"``.
+    arm, domain, delay_samples
+        As in :func:`loop_freqresp`.
+
+    Returns
+    -------
+    bandwidth
+        [Hz], or ``None`` where ``|T|`` never drops by 3 dB (below the
+        Nyquist frequency when discrete).
+
+    Raises
+    ------
+    ValueError
+        An unknown name or invalid ``params``.
+    """
+
+def loop_bandwidth(
+    params: ParamsDict,
+    loop: _Loop,
+    arm: _Arm,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> float | None:
+    """Closed-loop bandwidth [Hz] of any loop of :func:`loop_freqresp`.
+
+    As :func:`bandwidth`, for ``T = L/(1 + L)`` of the loop named.
+
+    Returns
+    -------
+    bandwidth
+        [Hz] or ``None``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`loop_freqresp`.
+    """
+
+def haptic_state_space(
+    params: ParamsDict,
+    controller: _Haptic,
+    arm: _Arm,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> tuple[_F64, _F64, _F64, _F64, float | None]:
+    """The full haptic closed loop of one controller as a state space.
+
+    The plant of ``arm`` closed by the controller (reference and law,
+    SPEC §4), input ``M_arm`` (hands off: the external wheel torque),
+    outputs ``[M_tb, θ_mot, ω_mot, θ_s, ω_s, r]`` with ``r`` the reference
+    signal (``M_tb,ref`` [Nm] for ``"open_loop"`` and ``"torque"``,
+    ``θ_mot,ref`` [rad] for ``"position"``). Its eigenvalues are the roots
+    of ``1 + L = 0`` of ``L_O``, ``L_o_M``, ``L_o_theta`` respectively.
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    controller
+        ``"open_loop"`` (alias ``"open"``), ``"torque"`` or ``"position"``.
+    arm, domain, delay_samples
+        As in :func:`loop_freqresp`.
+
+    Returns
+    -------
+    A, B, C, D, dt
+        float64 arrays (``B``: one column, ``C``: six rows) and the sample
+        time (``None`` when continuous).
+
+    Raises
+    ------
+    ValueError
+        An unknown name or invalid ``params``.
+    """
+
+def tracking(
+    params: ParamsDict,
+    controller: _Haptic,
+    arm: _Arm,
+    omega: npt.ArrayLike,
+    domain: _Domain = "continuous",
+    delay_samples: int = 0,
+) -> dict[str, Any]:
+    """Tracking functions of one controller (paper Fig. 6).
+
+    Ratios of two closed-loop responses to the driver's torque ``M_arm``
+    (what an H1 estimate of a driver-excited test measures): the reference
+    haptic function ``M_tb/M_tb,ref`` ((10), (14)) or ``θ_mot/θ_mot,ref``
+    ((26)), and ``θ_mot/M_tb`` ((11), (15), (27)) and ``ω_mot/M_tb``.
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    controller
+        ``"open_loop"`` (alias ``"open"``), ``"torque"`` or ``"position"``.
+    arm
+        ``"none"`` or ``"rigid"``.
+    omega
+        Frequencies [rad/s], 1-D, finite.
+    domain, delay_samples
+        As in :func:`loop_freqresp`.
+
+    Returns
+    -------
+    tracking
+        dict of complex128 arrays ``"haptic"``, ``"theta_per_m_tb"`` [rad/Nm],
+        ``"omega_per_m_tb"`` [rad/(s Nm)], and ``"stable"`` (bool, from the
+        closed-loop eigenvalues).
+
+    Raises
+    ------
+    ValueError
+        An unknown name, a bad ``omega``, invalid ``params``.
+    """
+
+def fig4b(params: ParamsDict, j_arm: npt.ArrayLike | None = None) -> dict[str, _F64]:
+    """Fig. 4b data: controller bandwidth against the arm inertia.
+
+    Bandwidth [Hz] of ``L_in_M`` (torque) and ``L_in_theta`` (position)
+    closed, continuous, arm rigid, at each ``J_arm`` (the other parameters
+    from ``params``); NaN where it does not exist.
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    j_arm
+        ``J_arm`` values [kg m²], 1-D; default 31 points over 0-0.15 (the
+        grid of ``sbw analyze --sweep fig4b``).
+
+    Returns
+    -------
+    data
+        dict of float64 arrays ``"j_arm"``, ``"torque_bw_hz"``,
+        ``"position_bw_hz"``.
+
+    Raises
+    ------
+    ValueError
+        A bad grid or an invalid parameter set (e.g. a negative ``J_arm``).
+    """
+
+def fig4c(params: ParamsDict, c_arm: npt.ArrayLike | None = None) -> dict[str, _F64]:
+    """Fig. 4c data: contact-stability phase margin against the arm stiffness.
+
+    Phase margin [deg] of ``L_d`` (24) of each controller at each ``c_arm``,
+    with the arm inertia (``"rigid"``) and without (``"none"``); ``inf``
+    without a gain crossover.
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    c_arm
+        ``c_arm`` values [Nm/rad], 1-D; default 21 points over 0-100.
+
+    Returns
+    -------
+    data
+        dict of float64 arrays ``"c_arm"`` and ``"<controller>_pm_<arm>_deg"``
+        for controller ``open_loop``, ``torque``, ``position`` and arm
+        ``none``, ``rigid`` (the columns of ``sbw analyze --sweep fig4c``).
+
+    Raises
+    ------
+    ValueError
+        A bad grid or an invalid parameter set.
+    """
+
+def fig5(
+    params: ParamsDict, kp: npt.ArrayLike | None = None, kd: npt.ArrayLike | None = None
+) -> dict[str, _F64]:
+    """Fig. 5 data: position-control bandwidth and phase margin over a gain grid.
+
+    ``L_in_theta`` (35), continuous, with ``K_i,θ = K_d2,θ = 0`` and each
+    ``(K_p,θ, K_d,θ)`` of the grid: the closed-loop bandwidth [Hz] (NaN where
+    it does not exist) and the phase margin [deg] (``inf`` without a
+    crossover), without (``"none"``) and with (``"rigid"``) the arm inertia.
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    kp, kd
+        1-D grids [Nm/rad], [Nms/rad]; default 10 points over 10-100 and
+        0.5-5.
+
+    Returns
+    -------
+    data
+        dict: ``"kp"``, ``"kd"`` (1-D) and ``"bw_none_hz"``,
+        ``"bw_rigid_hz"``, ``"pm_none_deg"``, ``"pm_rigid_deg"`` of shape
+        ``(len(kp), len(kd))``.
+
+    Raises
+    ------
+    ValueError
+        A bad grid (e.g. a negative gain) or an invalid parameter set.
+    """
+
+def fig6(
+    params: ParamsDict, hz: npt.ArrayLike | None = None, arm: _Arm = "rigid"
+) -> dict[str, Any]:
+    """Fig. 6 data: tracking functions of the three controllers and the reference.
+
+    Continuous, at each frequency: :func:`tracking` of ``"open_loop"``,
+    ``"torque"`` and ``"position"``, and the reference ``G_ref`` (7)
+    (``θ_mot/M_tb`` to track) and ``s G_ref`` (``ω_mot/M_tb``).
+
+    Parameters
+    ----------
+    params
+        A params dict.
+    hz
+        Frequencies [Hz], 1-D; default 121 log-spaced points over 0.1-100 Hz.
+    arm
+        ``"rigid"`` (default, as ``sbw analyze --sweep fig6``) or ``"none"``.
+
+    Returns
+    -------
+    data
+        dict: ``"hz"``; ``"g_ref"``, ``"s_g_ref"`` (complex128); and for each
+        of ``"open_loop"``, ``"torque"``, ``"position"`` a dict of complex128
+        arrays ``"haptic"``, ``"theta_per_m_tb"``, ``"omega_per_m_tb"``.
+
+    Raises
+    ------
+    ValueError
+        A bad grid or name, or an invalid parameter set.
+    """
+
+def welch(
+    x: npt.ArrayLike,
+    fs: float = 1.0,
+    nperseg: int | None = None,
+    noverlap: int | None = None,
+    nfft: int | None = None,
+    window: _Window = "hann",
+    detrend: _Detrend = "constant",
+    scaling: Literal["density", "spectrum"] = "density",
+) -> tuple[_F64, _F64]:
+    """Power spectral density by Welch's method, as ``scipy.signal.welch``.
+
+    Same conventions as scipy (periodic Hann window, ``noverlap = nperseg//2``,
+    constant detrending per segment, one-sided, mean over segments; density
+    [units²/Hz] or spectrum [units²] scaling). Trailing samples that do not
+    fill a segment are unused, as in scipy. Differences, all refusals: a
+    signal shorter than ``nperseg`` (scipy shrinks ``nperseg`` with a
+    warning) and non-finite samples (scipy propagates NaN) raise
+    ``ValueError``.
+
+    Parameters
+    ----------
+    x
+        1-D signal.
+    fs
+        Sampling frequency [Hz].
+    nperseg
+        Segment length (default 256).
+    noverlap
+        Overlap (default ``nperseg // 2``), ``< nperseg``.
+    nfft
+        FFT length (default ``nperseg``), ``>= nperseg``.
+    window
+        ``"hann"`` or ``"boxcar"``.
+    detrend
+        ``"constant"``, ``"linear"`` or ``False``.
+    scaling
+        ``"density"`` or ``"spectrum"``.
+
+    Returns
+    -------
+    f, Pxx
+        float64 arrays of length ``nfft // 2 + 1``.
+
+    Raises
+    ------
+    ValueError
+        A bad shape, length, setting or sample; the message names the argument.
+    """
+
+def csd(
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    fs: float = 1.0,
+    nperseg: int | None = None,
+    noverlap: int | None = None,
+    nfft: int | None = None,
+    window: _Window = "hann",
+    detrend: _Detrend = "constant",
+    scaling: Literal["density", "spectrum"] = "density",
+) -> tuple[_F64, _C128]:
+    """Cross spectral density by Welch's method, as ``scipy.signal.csd``.
+
+    ``Pxy = mean over segments of conj(X) · Y`` (scaled as :func:`welch`):
+    the conjugate is on the **first** argument, as in scipy, so
+    ``csd(u, y) / welch(u)`` is the frequency response from ``u`` to ``y``.
+    Arguments as :func:`welch`; ``x`` and ``y`` must have equal lengths
+    (scipy zero-pads the shorter one).
+
+    Returns
+    -------
+    f, Pxy
+        float64 and complex128 arrays of length ``nfft // 2 + 1``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`welch`, and for different lengths.
+    """
+
+def coherence(
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    fs: float = 1.0,
+    nperseg: int | None = None,
+    noverlap: int | None = None,
+    nfft: int | None = None,
+    window: _Window = "hann",
+    detrend: _Detrend = "constant",
+) -> tuple[_F64, _F64]:
+    """Magnitude-squared coherence, as ``scipy.signal.coherence``.
+
+    ``Cxy = |Pxy|² / (Pxx Pyy)`` from :func:`welch` and :func:`csd` with the
+    same settings (NaN where an auto-spectrum is zero, as in scipy).
+    Arguments as :func:`csd` (there is no ``scaling``: it cancels).
+
+    Returns
+    -------
+    f, Cxy
+        float64 arrays of length ``nfft // 2 + 1``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`csd`.
+    """
+
+def h1(
+    u: npt.ArrayLike,
+    y: npt.ArrayLike,
+    fs: float,
+    nperseg: int,
+    noverlap: int | None = None,
+    nfft: int | None = None,
+    window: _Window = "hann",
+    detrend: _Detrend = "constant",
+) -> dict[str, Any]:
+    """The H1 frequency-response estimate ``S_uy / S_uu`` and its coherence.
+
+    Spectra as :func:`csd` / :func:`welch` (density scaling), so
+    ``h == csd(u, y)[1] / welch(u)[1]`` and ``coherence`` is
+    :func:`coherence` of ``(u, y)``.
+
+    Parameters
+    ----------
+    u, y
+        Input and output, 1-D, equal lengths, finite.
+    fs, nperseg, noverlap, nfft, window, detrend
+        As :func:`welch` (``nperseg`` is required).
+
+    Returns
+    -------
+    frf
+        dict: ``"freqs"`` [Hz], ``"h"`` (complex128), ``"coherence"``,
+        ``"s_uu"``, ``"s_yy"`` (float64), ``"s_uy"`` (complex128) and
+        ``"segments"`` (int, the number of averages).
+
+    Raises
+    ------
+    ValueError
+        As :func:`csd`.
+    """
+
+def identify(
+    u: npt.ArrayLike,
+    y: npt.ArrayLike,
+    test: Literal["passive", "reference", "motor"],
+    fs: float,
+    nperseg: int,
+    *,
+    noverlap: int | None = None,
+    nfft: int | None = None,
+    window: _Window = "hann",
+    detrend: _Detrend = "constant",
+    c_ref: float | None = None,
+    k_ref: float | None = None,
+    rate: Literal["instantaneous", "backward_difference"] = "instantaneous",
+    k_tb: float = 0.0,
+    wheel: dict[str, float] | None = None,
+    hold: Literal["sampled", "zoh"] | None = None,
+    delay_samples: int = 0,
+    coherence_min: float = 0.95,
+    min_bins: int = 10,
+    f_min: float = 0.0,
+    f_max: float = ...,
+    criterion: Literal["gain_phase", "linear"] = "gain_phase",
+    max_iter: int = 100,
+    weight_smoothing: int = 4,
+) -> dict[str, Any]:
+    """Identify ``J_mot`` and ``b_mot`` from one of the paper's three tests.
+
+    The H1 estimate of ``(u, y)`` (:func:`h1`) and the weighted least-squares
+    fit of the test's model on log gain and phase (SPEC §6, paper §II.C-D),
+    using only bins with coherence ``>= coherence_min`` in
+    ``[f_min, f_max]``; each bin weighted by ``γ̄²/(1 − γ̄²)`` with the
+    coherence averaged over ``2 weight_smoothing + 1`` neighbouring bins.
+    Standard errors from the residuals (corrected for the window's bin-to-bin
+    correlation), 95 % intervals with Student-t quantiles.
+
+    Parameters
+    ----------
+    u, y
+        Input and output of the test, 1-D, equal lengths, sampled at ``fs``:
+
+        - ``"passive"`` (a): ``M_mot = 0``, driver excitation; ``u = M_tb``,
+          ``y = θ_mot``; model ``1/(J s² + b s)`` (5).
+        - ``"reference"`` (b): ``M_mot = c_ref θ_mot + k_ref ω_mot``, driver
+          excitation; ``u = M_mot`` (the command), ``y = M_tb``; model (6)
+          with the sampled-data corrections (``rate``, ``k_tb``).
+        - ``"motor"`` (c): hands off, motor excitation; ``u = M_mot``,
+          ``y = θ_mot``; model ``−1/(J s² + b s)``, which identifies
+          ``J_mot + J_s`` and ``b_mot + b_s`` below the torsion mode, or with
+          ``wheel`` given ``−1/(J s² + b s + Q(s))``, which identifies
+          ``J_mot``, ``b_mot``.
+    test
+        ``"passive"``, ``"reference"`` or ``"motor"``.
+    fs, nperseg
+        Sampling frequency [Hz] and Welch segment length.
+    noverlap, nfft, window, detrend
+        As :func:`welch`.
+    c_ref, k_ref
+        The reference law of ``"reference"`` [Nm/rad], [Nms/rad] (required
+        there, only used there).
+    rate
+        ``"instantaneous"`` (the drive's ``ω_mot``) or
+        ``"backward_difference"``: how the law of ``"reference"`` got ``ω_mot``.
+    k_tb
+        ``"reference"``: torsion-bar damping of the sampled torque sensor
+        [Nms/rad] (0 neglects its term).
+    wheel
+        ``"motor"``: ``{"j_s", "b_s", "c_tb", "k_tb"}`` of the wheel side.
+    hold
+        ``"sampled"`` (the input is a sampled continuous signal) or ``"zoh"``
+        (a command held for one period); default ``"sampled"`` for
+        ``"passive"``, ``"zoh"`` otherwise.
+    delay_samples
+        Transport delay of a held input [periods].
+    coherence_min, min_bins, f_min, f_max
+        The coherence gate (default 0.95), the fewest bins it must pass
+        (default 10), the band [Hz].
+    criterion
+        ``"gain_phase"`` (Gauss-Newton on log gain and phase) or ``"linear"``.
+    max_iter, weight_smoothing
+        Gauss-Newton iterations; half-width of the coherence smoothing.
+
+    Returns
+    -------
+    fit
+        dict: ``"j_mot"``, ``"b_mot"``, ``"j_mot_ci"``, ``"b_mot_ci"``
+        (95 % intervals ``[lo, hi]``), ``"j_mot_se"``, ``"b_mot_se"``,
+        ``"bins_used"``, ``"covariance"`` (2×2), ``"dof"``,
+        ``"rms_log_gain"``, ``"rms_phase"``, ``"iterations"``; and the H1
+        estimate (the keys of :func:`h1`) with ``"model"`` (the fitted
+        model at every bin, complex128, NaN at 0 Hz), ``"used"`` (bool mask
+        of the bins fitted) and ``"weight"`` (their weights, 0 elsewhere).
+
+    Raises
+    ------
+    ValueError
+        A bad signal or option (named), too few bins passing the gate ("too
+        weak to identify"), or a fit that fails or is not physical.
+    TypeError
+        A wrongly typed argument.
     """
