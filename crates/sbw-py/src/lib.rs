@@ -615,6 +615,7 @@ fn _sbw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_analysis::fig4c, m)?)?;
     m.add_function(wrap_pyfunction!(py_analysis::fig5, m)?)?;
     m.add_function(wrap_pyfunction!(py_analysis::fig6, m)?)?;
+    m.add_function(wrap_pyfunction!(py_analysis::targets, m)?)?;
     m.add_function(wrap_pyfunction!(py_sysid::welch, m)?)?;
     m.add_function(wrap_pyfunction!(py_sysid::csd, m)?)?;
     m.add_function(wrap_pyfunction!(py_sysid::coherence, m)?)?;

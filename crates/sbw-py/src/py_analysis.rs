@@ -678,3 +678,37 @@ pub fn fig6<'py>(
     }
     Ok(out)
 }
+
+/// The reproduction targets R1-R8 of SPEC §7 judged on a parameter set.
+///
+/// The rows of ``sbw analyze``'s reproduction table (the paper's claim,
+/// what ``params`` gives, whether it is met within tolerance), judged on
+/// the continuous design as the paper's analysis is.
+///
+/// Returns
+/// -------
+/// targets
+///     list of dicts ``{"id", "paper", "reproduced", "met", "why_not"}``.
+///
+/// Raises
+/// ------
+/// ValueError
+///     Invalid ``params``.
+#[pyfunction]
+pub fn targets<'py>(py: Python<'py>, params: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
+    let p = params::parse(params)?;
+    let rows = py
+        .detach(move || sbw_core::analysis::calibrate::targets(&p))
+        .map_err(analysis_error)?;
+    let out = PyList::empty(py);
+    for t in rows {
+        let d = PyDict::new(py);
+        d.set_item("id", t.id)?;
+        d.set_item("paper", t.paper)?;
+        d.set_item("reproduced", t.reproduced)?;
+        d.set_item("met", t.met)?;
+        d.set_item("why_not", t.why_not)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
