@@ -38,8 +38,9 @@ loop_freqresp, loop_state_space, margins, bandwidth, loop_bandwidth
     python-control's ``stability_margins`` and ``bandwidth``.
 haptic_state_space, tracking
     The full haptic closed loop of a controller and its tracking functions.
-fig4b, fig4c, fig5, fig6
-    The data of the paper's figures (as ``sbw analyze --sweep``).
+fig4b, fig4c, fig5, fig6, targets
+    The data of the paper's figures (as ``sbw analyze --sweep``) and the
+    reproduction targets R1-R8.
 welch, csd, coherence, h1, identify
     System identification (SPEC §6): Welch spectra equal to scipy's, the H1
     estimate with coherence, the weighted gain/phase fit of ``J_mot``,
@@ -73,6 +74,7 @@ from ._sbw import (
     sos_filter,
     sos_reference,
     sosfilt,
+    targets,
     tracking,
     validate,
     version,
@@ -128,6 +130,7 @@ __all__ = [
     "sos_filter",
     "sos_reference",
     "sosfilt",
+    "targets",
     "tracking",
     "validate",
     "version",

@@ -67,6 +67,7 @@ __all__ = [
     "coherence",
     "h1",
     "identify",
+    "targets",
 ]
 
 __version__: str
@@ -1049,4 +1050,22 @@ def identify(
         weak to identify"), or a fit that fails or is not physical.
     TypeError
         A wrongly typed argument.
+    """
+
+def targets(params: ParamsDict) -> list[dict[str, Any]]:
+    """The reproduction targets R1-R8 of SPEC §7 judged on a parameter set.
+
+    The rows of ``sbw analyze``'s reproduction table (the paper's claim,
+    what ``params`` gives, whether it is met within tolerance), judged on
+    the continuous design as the paper's analysis is.
+
+    Returns
+    -------
+    targets
+        list of dicts ``{"id", "paper", "reproduced", "met", "why_not"}``.
+
+    Raises
+    ------
+    ValueError
+        Invalid ``params``.
     """
