@@ -68,6 +68,24 @@ if [ -f crates/sbw-py/pyproject.toml ]; then
   (cd "$venv" && "$py" -m mypy.stubtest sbw "${allow[@]}")
   step "pytest (bindings against scipy / python-control)"
   "$py" -m pytest -q crates/sbw-py/tests
+  step "figure report: python -m sbw.report on the defaults"
+  report="$root/target/sbw-report"
+  rm -rf "$report"
+  (cd "$venv" && "$py" -m sbw.report --out "$report")
+  for f in fig2_passive fig2_reference fig2_motor fig4b_bandwidth_vs_j_arm \
+    fig4c_contact_pm_vs_c_arm fig5_position_gain_grid fig6_tracking \
+    bode_L_O bode_L_in_M bode_L_o_M bode_L_in_theta bode_L_o_theta \
+    bode_L_d_open_loop bode_L_d_torque bode_L_d_position; do
+    png="$report/$f.png"
+    # A PNG signature and more than 10 kB (a drawn figure, not a blank canvas).
+    if [ "$(head -c 8 "$png" 2>/dev/null | od -An -tx1 | tr -d ' \n')" != "89504e470d0a1a0a" ] \
+      || [ "$(wc -c < "$png")" -le 10000 ]; then
+      echo "report: $png is missing or not a drawn PNG" >&2
+      exit 1
+    fi
+  done
+  grep -q '^## Targets' "$report/reproduction.md"
+  echo "report: 15 figures and reproduction.md in $report"
 fi
 
 step "pytest (logs of the sbw binary read back by the Python mcap reader)"
