@@ -336,7 +336,6 @@ pub fn h1<'py>(
 /// ----------
 /// u, y
 ///     Input and output of the test, 1-D, equal lengths, sampled at ``fs``:
-///
 ///     - ``"passive"`` (a): ``M_mot = 0``, driver excitation; ``u = M_tb``,
 ///       ``y = θ_mot``; model ``1/(J s² + b s)`` (5).
 ///     - ``"reference"`` (b): ``M_mot = c_ref θ_mot + k_ref ω_mot``, driver

@@ -66,7 +66,9 @@ pub fn fig4b(p: &Params, j_arm: &[f64]) -> Result<[Vec<f64>; 2], AnalysisError> 
 /// Fig. 4c: phase margin of `L_d` (24) \[deg\] at each `c_arm`, indexed
 /// `[kind][arm]` over [`Kind::ALL`] × [`Arm::ALL`].
 pub fn fig4c(p: &Params, c_arm: &[f64]) -> Result<Vec<Vec<Vec<f64>>>, AnalysisError> {
-    let mut out = vec![vec![Vec::with_capacity(c_arm.len()); 2]; 3];
+    let mut out: Vec<Vec<Vec<f64>>> = (0..3)
+        .map(|_| (0..2).map(|_| Vec::with_capacity(c_arm.len())).collect())
+        .collect();
     for &c in c_arm {
         let mut q = *p;
         q.arm.c_arm = c;
