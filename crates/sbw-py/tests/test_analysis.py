@@ -159,6 +159,36 @@ def ctl_margins(lp: control.LTI) -> tuple[float, float, float, float]:
 W_MIN, W_MAX = 1e-4, 1e6  # rad/s
 
 
+def ctl_gain_margins_db(lp: control.LTI) -> np.ndarray:
+    """python-control's gain margins [dB] of every phase crossover in the band."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sig.BadCoefficients)
+        gms, _, _, w180, _, _ = control.stability_margins(lp, returnall=True)
+    keep = (w180 > W_MIN) & (w180 < W_MAX) & np.isfinite(gms) & (gms > 0)
+    return 20.0 * np.log10(gms[keep])
+
+
+def nyquist_simple(m: dict[str, Any]) -> bool:
+    """The case where the margins' signs decide stability: open-loop stable
+    but for at most one pole at the origin (P = 0, n0 <= 1)."""
+    ny = m["nyquist"]
+    return ny is not None and ny["open_loop_unstable"] == 0 and ny["poles_at_origin"] <= 1
+
+
+def check_margin_signs(p: Any, name: str, arm: str, m: dict[str, Any]) -> bool | None:
+    """With P = 0, n0 <= 1 and at most one phase crossover outside the unit
+    circle (python-control's gain margins, negative there), the locus
+    encircles −1 twice or not at all: stable iff every gain margin is
+    positive. Returns the verdict checked, or None where this does not apply."""
+    if m["domain"] != "continuous" or not nyquist_simple(m):
+        return None
+    gm_db = ctl_gain_margins_db(il.loop(p, name, arm))
+    if np.sum(gm_db < 0.0) > 1:
+        return None
+    assert m["stable"] == bool(np.all(gm_db > 0.0)), (m, gm_db)
+    return bool(m["stable"])
+
+
 def check_margins_against_python_control(p: Any, name: str, arm: str) -> dict[str, Any]:
     m = sbw.margins(p, name, arm)
     lp = il.loop(p, name, arm)
@@ -357,23 +387,8 @@ def test_random_loops_stability_agrees_with_eigenvalues_nyquist_and_pm_sign(
     p["gains"]["position"]["kp"] *= boost
     domain, delay = setting
     m = check_stability(p, name, arm, domain, delay)
-    ny = m["nyquist"]
-    # Where the simple Nyquist criterion applies — open-loop stable apart
-    # from at most one integrator, one gain crossover, and no phase crossover
-    # outside the unit circle — stability is the sign of python-control's
-    # signed PM (continuous loops; python-control's discrete polynomial
-    # method is not reliable here).
-    simple = (
-        domain == "continuous"
-        and ny is not None
-        and ny["open_loop_unstable"] == 0
-        and ny["poles_at_origin"] <= 1
-        and len(m["crossings"]) == 1
-        and all(c["gm_db"] > 0 for c in m["phase_crossings"])
-    )
-    if simple:
-        _, pm, _, _ = ctl_margins(il.loop(p, name, arm))
-        assert m["stable"] == (pm > 0.0), (m, pm)
+    # Where the margins' signs decide stability, they agree with it.
+    check_margin_signs(p, name, arm, m)
 
 
 @pytest.mark.parametrize("controller", ["open_loop", "torque", "position"])
@@ -480,3 +495,19 @@ def test_margins_dict_has_the_json_keys() -> None:
         w = 2 * math.pi * c["hz"]
         val = sbw.loop_freqresp(p, "L_in_theta", "rigid", w, "discrete", 1) * np.exp(-1j * w * c["delay_margin_s"])
         assert abs(val + 1.0) <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["L_in_theta", "L_o_theta"])
+def test_margin_signs_are_stability_across_the_gain_margin(name: str) -> None:
+    # Scale every position gain of "start" (K_i,θ = 0: one pole at the
+    # origin) by k, so L scales by k, through the upper gain margin: the
+    # eigenvalue verdict equals the sign of python-control's gain margins
+    # (check_margin_signs); both verdicts must occur.
+    seen = set()
+    for k in np.logspace(-0.5, 1.5, 15):
+        p = sbw.preset("start")
+        for g in ("kp", "kd", "ki", "kd2"):
+            p["gains"]["position"][g] *= float(k)
+        m = check_stability(p, name, "rigid", "continuous", 0)
+        seen.add(check_margin_signs(p, name, "rigid", m))
+    assert {True, False} <= seen
