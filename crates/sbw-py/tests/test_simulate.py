@@ -162,6 +162,10 @@ def test_spec_range_linear_loops_equal_dlsim(
     # linear); the marginal integrator mode at z = 1 is fine.
     assume(max(abs(np.linalg.eigvals(cl[0]))) <= 1.0 + 1e-6)
     r = sbw.simulate(p, controller, "impedance", "noise", 5.0, seed=seed, **ll.LINEAR)
+    # A stable but slowly decaying loop (|λ| ≈ 0.999, e.g. c_arm = 0) can
+    # still drift into the controller's plausibility limits: a latched
+    # fault is not the linear loop either.
+    assume(float(np.max(r["controller.fault"])) == 0.0)
     _, y, _ = signal.dlsim(cl + (p["ts"],), exogenous(r))
     compare(r, {k: y[:, i] for i, k in enumerate(ll.OUTPUTS)}, controller)
 
