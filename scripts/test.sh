@@ -58,6 +58,13 @@ else
   cargo build -p sbw-core --no-default-features
 fi
 
+if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
+  step "firmware example (examples/firmware) for $target: build and .text size"
+  # Its own workspace (not part of the host build); the script builds it
+  # and reads the section sizes from the ELF.
+  "$py" scripts/bench_report.py --firmware-only
+fi
+
 if [ -f crates/sbw-py/pyproject.toml ]; then
   step "Python bindings: pip install ./crates/sbw-py"
   "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps ./crates/sbw-py

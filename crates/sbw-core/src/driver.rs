@@ -25,6 +25,10 @@ use crate::discretize::zoh;
 /// Most components a multisine may have (fixed storage, no heap).
 pub const MAX_TONES: usize = 64;
 
+/// The multisine phasors are recomputed from the direct `sin`/`cos` at every
+/// multiple of this many driver steps (see [`Driver::sample`]).
+pub const MULTISINE_ANCHOR: u64 = 1024;
+
 /// A driver manoeuvre.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Excitation {
@@ -199,9 +203,18 @@ impl SplitMix64 {
 pub struct Driver {
     excitation: Excitation,
     rng: SplitMix64,
-    freqs: [f64; MAX_TONES],
     phases: [f64; MAX_TONES],
     tone_amp: f64,
+    // Multisine phasor recursion, one array per quantity so the per-tone
+    // loops vectorise: ω = 2π f, the rotation (cos ω dt, sin ω dt) and the
+    // phasor (cos φ, sin φ) at driver step `phasor_k`.
+    dt: f64,
+    omega: [f64; MAX_TONES],
+    rot_c: [f64; MAX_TONES],
+    rot_s: [f64; MAX_TONES],
+    ph_c: [f64; MAX_TONES],
+    ph_s: [f64; MAX_TONES],
+    phasor_k: Option<u64>,
     // Noise filter: discrete model, input gain, state (position, velocity).
     noise_a: Matrix2<f64>,
     noise_b: Vector2<f64>,
@@ -218,6 +231,8 @@ impl Driver {
         let mut freqs = [0.0; MAX_TONES];
         let mut phases = [0.0; MAX_TONES];
         let mut tone_amp = 0.0;
+        let mut omega = [0.0; MAX_TONES];
+        let (mut rot_c, mut rot_s) = ([1.0; MAX_TONES], [0.0; MAX_TONES]);
         if let Excitation::Multisine { rms, f0, f1, tones } = excitation {
             for i in 0..tones {
                 let frac = if tones > 1 {
@@ -227,6 +242,9 @@ impl Driver {
                 };
                 freqs[i] = f0 * libm::pow(f1 / f0, frac);
                 phases[i] = 2.0 * PI * rng.uniform();
+                omega[i] = 2.0 * PI * freqs[i];
+                rot_c[i] = libm::cos(omega[i] * dt);
+                rot_s[i] = libm::sin(omega[i] * dt);
             }
             // RMS of a sum of n incommensurate unit sines is √(n/2).
             tone_amp = rms / libm::sqrt(tones as f64 / 2.0);
@@ -257,9 +275,15 @@ impl Driver {
         Ok(Driver {
             excitation,
             rng,
-            freqs,
             phases,
             tone_amp,
+            dt,
+            omega,
+            rot_c,
+            rot_s,
+            ph_c: [1.0; MAX_TONES],
+            ph_s: [0.0; MAX_TONES],
+            phasor_k: None,
             noise_a,
             noise_b,
             noise: Vector2::zeros(),
@@ -268,6 +292,19 @@ impl Driver {
 
     /// `(θ_s,req, ω_s,req)` at time `t` \[s\]. Call once per driver step `dt`
     /// with increasing `t`: the noise generator advances one step per call.
+    ///
+    /// The multisine is evaluated on the driver's grid `t = k dt` by a phasor
+    /// recursion: each tone's `(cos φ, sin φ)` is rotated by the constant
+    /// `(cos ω dt, sin ω dt)` from one step to the next (four multiplies per
+    /// tone instead of a `sin` and a `cos`). The phasors are recomputed
+    /// directly at every multiple of [`MULTISINE_ANCHOR`] steps, so the
+    /// rounding of the recursion never accumulates over more than that many
+    /// rotations, and the value at `k dt` is a function of `k` alone — the
+    /// same whatever order or subset of times was sampled before. Over 60 s
+    /// at 0.1 ms the recursion and the direct sum agree to 5e-13 (angle) and
+    /// 1e-12 (rate) of the peak, the size of the direct sum's own rounding of
+    /// the phase `ω t` (tests). Times off the grid are evaluated by the
+    /// direct sum.
     pub fn sample(&mut self, t: f64) -> (f64, f64) {
         match self.excitation {
             Excitation::Step { amplitude, t0 } => (if t >= t0 { amplitude } else { 0.0 }, 0.0),
@@ -301,14 +338,15 @@ impl Driver {
                 )
             }
             Excitation::Multisine { tones, .. } => {
-                let (mut th, mut om) = (0.0, 0.0);
-                for i in 0..tones {
-                    let w = 2.0 * PI * self.freqs[i];
-                    let ph = w * t + self.phases[i];
-                    th += libm::sin(ph);
-                    om += w * libm::cos(ph);
+                let kf = t / self.dt;
+                let k = libm::round(kf);
+                // On the grid (to far better than the grid's own rounding)
+                // and within the exactly representable step counts.
+                if k >= 0.0 && (kf - k).abs() <= 1e-6 && k < 4.0e15 {
+                    self.multisine_on_grid(k as u64, tones)
+                } else {
+                    self.multisine_direct(t, tones)
                 }
-                (self.tone_amp * th, self.tone_amp * om)
             }
             Excitation::Noise { .. } => {
                 let y = (self.noise[0], self.noise[1]);
@@ -316,6 +354,70 @@ impl Driver {
                 self.noise = self.noise_a * self.noise + self.noise_b * n;
                 y
             }
+        }
+    }
+
+    /// The multisine by the direct sum of its tones at `t`.
+    fn multisine_direct(&self, t: f64, tones: usize) -> (f64, f64) {
+        let (mut th, mut om) = (0.0, 0.0);
+        for i in 0..tones {
+            let w = self.omega[i];
+            let ph = w * t + self.phases[i];
+            th += libm::sin(ph);
+            om += w * libm::cos(ph);
+        }
+        (self.tone_amp * th, self.tone_amp * om)
+    }
+
+    /// The multisine at grid step `k` by the phasor recursion (see
+    /// [`Driver::sample`]).
+    fn multisine_on_grid(&mut self, k: u64, tones: usize) -> (f64, f64) {
+        match self.phasor_k {
+            Some(j) if j == k => {}
+            Some(j) if j + 1 == k && !k.is_multiple_of(MULTISINE_ANCHOR) => self.rotate(tones),
+            _ => {
+                // Re-anchor at the last multiple of MULTISINE_ANCHOR, then
+                // rotate forward: the same arithmetic as the sequential path.
+                let a = k - k % MULTISINE_ANCHOR;
+                let ta = a as f64 * self.dt;
+                for i in 0..tones {
+                    let ph = self.omega[i] * ta + self.phases[i];
+                    self.ph_c[i] = libm::cos(ph);
+                    self.ph_s[i] = libm::sin(ph);
+                }
+                for _ in a..k {
+                    self.rotate(tones);
+                }
+            }
+        }
+        self.phasor_k = Some(k);
+        let (mut th, mut om) = (0.0, 0.0);
+        for ((s, c), w) in self.ph_s[..tones]
+            .iter()
+            .zip(&self.ph_c[..tones])
+            .zip(&self.omega[..tones])
+        {
+            th += s;
+            om += w * c;
+        }
+        (self.tone_amp * th, self.tone_amp * om)
+    }
+
+    /// Advance every tone's phasor by one driver step:
+    /// `(c, s) ← (c cos ωdt − s sin ωdt, s cos ωdt + c sin ωdt)`.
+    #[inline]
+    fn rotate(&mut self, tones: usize) {
+        let n = tones.min(MAX_TONES);
+        let (pc, ps) = (&mut self.ph_c[..n], &mut self.ph_s[..n]);
+        for (((c, s), rc), rs) in pc
+            .iter_mut()
+            .zip(ps.iter_mut())
+            .zip(&self.rot_c[..n])
+            .zip(&self.rot_s[..n])
+        {
+            let (c0, s0) = (*c, *s);
+            *c = c0 * rc - s0 * rs;
+            *s = s0 * rc + c0 * rs;
         }
     }
 }
@@ -346,6 +448,62 @@ mod tests {
         // 60 s holds ≥ 12 periods of the lowest tone: RMS within 5 %.
         let r = rms(&mut d, 600_000, dt);
         assert!((r - 0.05).abs() < 0.05 * 0.05, "rms {r}");
+    }
+
+    fn forty_tones(dt: f64) -> Driver {
+        let ex = Excitation::Multisine {
+            rms: 0.05,
+            f0: 0.1,
+            f1: 30.0,
+            tones: 40,
+        };
+        Driver::new(ex, 11, dt).unwrap()
+    }
+
+    #[test]
+    fn multisine_recursion_matches_the_direct_sum() {
+        // 60 s at the simulator's 0.1 ms sub-step: the phasor recursion
+        // against the direct sum of sines at the same grid times.
+        let dt = 1e-4;
+        let mut d = forty_tones(dt);
+        let (mut e_th, mut e_om, mut max_th, mut max_om) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for k in 0..600_000u64 {
+            let t = k as f64 * dt;
+            let (th, om) = d.sample(t);
+            let (th0, om0) = d.multisine_direct(t, 40);
+            e_th = e_th.max((th - th0).abs());
+            e_om = e_om.max((om - om0).abs());
+            max_th = max_th.max(th0.abs());
+            max_om = max_om.max(om0.abs());
+        }
+        std::println!(
+            "phasor recursion vs direct sum: θ {:.1e}, ω {:.1e} (relative to the peak)",
+            e_th / max_th,
+            e_om / max_om
+        );
+        // Both are within rounding of the exact sum: the direct sum's own
+        // phase argument ω t carries ~1e-13 rad of rounding at t = 60 s.
+        assert!(e_th <= 1e-11 * max_th, "θ: {e_th:e} of {max_th:e}");
+        assert!(e_om <= 1e-11 * max_om, "ω: {e_om:e} of {max_om:e}");
+    }
+
+    #[test]
+    fn multisine_value_depends_on_the_time_alone() {
+        // The simulator samples k T_s + i T_s/N; a fresh driver sampled at
+        // scattered times must give bit-identical values on the grid.
+        let dt = 1e-4;
+        let mut seq = forty_tones(dt);
+        let want: Vec<(f64, f64)> = (0..5000u64)
+            .map(|k| seq.sample((k / 10) as f64 * 1e-3 + (k % 10) as f64 * dt))
+            .collect();
+        let mut jump = forty_tones(dt);
+        for k in [4999usize, 17, 1023, 1024, 1025, 3000, 0, 2047, 2048] {
+            let t = (k / 10) as f64 * 1e-3 + (k % 10) as f64 * dt;
+            assert_eq!(jump.sample(t), want[k], "k = {k}");
+        }
+        // Off the grid: the direct sum.
+        let t = 0.123_456_7;
+        assert_eq!(jump.sample(t), jump.multisine_direct(t, 40));
     }
 
     #[test]

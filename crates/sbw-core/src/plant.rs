@@ -236,6 +236,16 @@ impl<T: Real, const M: usize, const P: usize> DiscretePlant<T, M, P> {
         y.into()
     }
 
+    /// Advance the state by one step without forming the output:
+    /// `x ← A x + B u`, the same arithmetic as the state update of
+    /// [`DiscretePlant::step`] (bit-identical), for sub-steps whose output
+    /// nobody reads.
+    #[inline]
+    pub fn advance(&mut self, u: &[T; M]) {
+        let u = SVector::<T, M>::from_column_slice(u);
+        self.x = self.model.a * self.x + self.model.b * u;
+    }
+
     /// Back to rest.
     pub fn reset(&mut self) {
         self.x = SVector::zeros();
@@ -296,8 +306,10 @@ impl<T: Real, const M: usize, const P: usize> OversampledPlant<T, M, P> {
     #[inline]
     pub fn step_held(&mut self, u: &[T; M]) -> [T; P] {
         let y = self.plant.step(u);
+        // Only the output at the start of the period is returned: the
+        // other sub-steps skip `C x + D u`.
         for _ in 1..self.n {
-            self.plant.step(u);
+            self.plant.advance(u);
         }
         y
     }
@@ -308,7 +320,7 @@ impl<T: Real, const M: usize, const P: usize> OversampledPlant<T, M, P> {
     pub fn step_with(&mut self, mut input: impl FnMut(u32) -> [T; M]) -> [T; P] {
         let y = self.plant.step(&input(0));
         for i in 1..self.n {
-            self.plant.step(&input(i));
+            self.plant.advance(&input(i));
         }
         y
     }
