@@ -244,6 +244,45 @@ def timing_tables(est: dict[str, Est], ratios: dict[str, tuple[str, float]]) -> 
     return out
 
 
+def breakdown(est: dict[str, Est]) -> list[str]:
+    """The closed-loop period against the sum of its parts, per excitation."""
+    parts = [
+        ("sensors (`sensors/measure/rig`)", "sensors/measure/rig", 1),
+        ("controller (`controller/haptic_torque/f64`: active torque + two tracking)", "controller/haptic_torque/f64", 1),
+        ("plant, 10 ZOH sub-steps (`plant/period_10_substeps/impedance/f64`)", "plant/period_10_substeps/impedance/f64", 1),
+    ]
+    excitations = sorted(k.rsplit("/", 1)[1] for k in est if k.startswith("closed_loop/step/torque/f64/"))
+    if not excitations or any(k not in est for _, k, _ in parts):
+        return []
+    out = [
+        "\n### Where a closed-loop period goes\n",
+        "Medians of the separately timed parts next to the measured period "
+        "(`closed_loop/step/torque/f64/<excitation>`); the driver is sampled at each of the 10 sub-steps. "
+        "The rest is the loop's own bookkeeping (the logged `Sample`, the drive limit, `World::state`).\n",
+        "| part | " + " | ".join(excitations) + " |",
+        "|---|" + "---:|" * len(excitations),
+    ]
+    for label, k, n in parts:
+        out.append(f"| {label} | " + " | ".join(fmt_ns(n * est[k].median) for _ in excitations) + " |")
+    drv = [est.get(f"driver/sample/{x}") for x in excitations]
+    out.append(
+        "| driver, 10 × `driver/sample/<excitation>` | "
+        + " | ".join(fmt_ns(10 * d.median) if d else "–" for d in drv)
+        + " |"
+    )
+    sums = []
+    for x, d in zip(excitations, drv):
+        base = sum(n * est[k].median for _, k, n in parts)
+        sums.append(base + (10 * d.median if d else 0.0))
+    out.append("| **sum of the parts** | " + " | ".join(f"**{fmt_ns(v)}**" for v in sums) + " |")
+    out.append(
+        "| **measured period** | "
+        + " | ".join(f"**{fmt_ns(est[f'closed_loop/step/torque/f64/{x}'].median)}**" for x in excitations)
+        + " |"
+    )
+    return out
+
+
 def python_section(py: dict[str, Any]) -> list[str]:
     out = [
         "\n## Python: `sbw.simulate` against scipy and python-control\n",
@@ -331,6 +370,7 @@ def main() -> None:
     lines += targets(est, ratios, py)
     lines += ["", "## Timings"]
     lines += timing_tables(est, ratios)
+    lines += breakdown(est)
     if "size_of" in meta:
         lines += [
             "",
