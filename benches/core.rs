@@ -24,9 +24,10 @@
 //! - `controller` — each controller's `step` (open loop (9), torque (13),
 //!   position (25)/(29); `haptic` steps all three: active + two tracking);
 //! - `closed_loop` — one period of `sim::ClosedLoop` (sensors, controller,
-//!   drive limit, 10 ZOH sub-steps with the driver sampled at each);
+//!   drive limit, 10 ZOH sub-steps with the driver sampled at each; the
+//!   `_oversampling1` rows with one sub-step);
 //! - `simulation` — 60 s at 1 kHz through `sim::run` (what `sbw simulate`
-//!   does, trace included);
+//!   does, trace included; `_oversampling1` as above);
 //! - `analysis` — a 1000-point loop frequency response and one margins
 //!   computation; `analyze` — the library equivalent of `sbw analyze`.
 
@@ -329,18 +330,16 @@ fn controllers(c: &mut Criterion) {
 /// switchable [`Haptic`] controllers with torque control active, default
 /// options (10 ZOH sub-steps, the rig's sensor quantisation, 7.5 Nm drive
 /// limit, no delay), seed 0.
-fn closed_loop<T: Real>(ex: Excitation) -> ClosedLoop<T> {
+/// `oversampling` 1 is the loop without the world's sub-steps (the linear
+/// comparison of `bench_simulate.py` runs that way).
+fn closed_loop<T: Real>(ex: Excitation, oversampling: u32) -> ClosedLoop<T> {
     let p = Params::start();
     let h = Haptic::<T>::try_new(&p, &Limits::default(), Kind::Torque).unwrap();
-    ClosedLoop::new(
-        &p,
-        Config::Impedance,
-        Law::Haptic(h),
-        ex,
-        0,
-        Options::default(),
-    )
-    .unwrap()
+    let options = Options {
+        oversampling,
+        ..Options::default()
+    };
+    ClosedLoop::new(&p, Config::Impedance, Law::Haptic(h), ex, 0, options).unwrap()
 }
 
 /// Time `iters` periods of a loop restarted from rest every 60 s of
@@ -365,23 +364,38 @@ fn time_periods<T: Real>(start: &ClosedLoop<T>, iters: u64) -> Duration {
 fn closed_loop_steps(c: &mut Criterion) {
     let mut g = fast_group(c, "closed_loop");
     for (name, ex) in EXCITATIONS {
-        let s = closed_loop::<f64>(ex);
+        let s = closed_loop::<f64>(ex, 10);
         g.bench_function(format!("step/torque/f64/{name}"), |b| {
             b.iter_custom(|iters| time_periods(&s, iters))
         });
     }
-    let s = closed_loop::<f32>(STEP);
+    let s = closed_loop::<f32>(STEP, 10);
     g.bench_function("step/torque/f32/step", |b| {
         b.iter_custom(|iters| time_periods(&s, iters))
     });
+    for (name, ex) in [("step", STEP), ("multisine40", MULTISINE)] {
+        let s = closed_loop::<f64>(ex, 1);
+        g.bench_function(format!("step_oversampling1/torque/f64/{name}"), |b| {
+            b.iter_custom(|iters| time_periods(&s, iters))
+        });
+    }
     g.finish();
 }
 
 fn simulations(c: &mut Criterion) {
     let mut g = slow_group(c, "simulation", 6);
     for (name, ex) in EXCITATIONS {
-        let s = closed_loop::<f64>(ex);
+        let s = closed_loop::<f64>(ex, 10);
         g.bench_function(format!("60s/torque/f64/{name}"), |b| {
+            b.iter(|| {
+                let mut sim = s;
+                black_box(sim::run(&mut sim, PERIODS_60S, |_, _| {}, |_, _| {}))
+            })
+        });
+    }
+    for (name, ex) in [("step", STEP), ("multisine40", MULTISINE)] {
+        let s = closed_loop::<f64>(ex, 1);
+        g.bench_function(format!("60s_oversampling1/torque/f64/{name}"), |b| {
             b.iter(|| {
                 let mut sim = s;
                 black_box(sim::run(&mut sim, PERIODS_60S, |_, _| {}, |_, _| {}))

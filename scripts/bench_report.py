@@ -183,12 +183,14 @@ def targets(est: dict[str, Est], ratios: dict[str, tuple[str, float]], py: dict[
         e = est.get(f"controller/{c}/f64")
         if e:
             add(f"controller `{c}` step (f64) ≤ 50 ns", fmt_ns(e.median), e.median <= 50.0)
-    for k in sorted(k for k in est if k.startswith("closed_loop/step/") and "/f64/" in k):
+    # Judged on every f64 closed-loop row: the default world (10 ZOH
+    # sub-steps, as `sbw simulate`) per excitation, and one sub-step.
+    for k in sorted(k for k in est if k.startswith("closed_loop/step") and "/f64/" in k):
         e = est[k]
         add(f"full closed-loop step ≤ 150 ns: `{k}`", fmt_ns(e.median), e.median <= 150.0)
     for k, (best, r) in ratios.items():
         add(f"`{k}` ≤ 1.2 × fastest comparison (`{best}`)", f"{r:.2f} ×", r <= 1.2)
-    for k in sorted(k for k in est if k.startswith("simulation/60s/")):
+    for k in sorted(k for k in est if k.startswith("simulation/60s")):
         e = est[k]
         add(f"60 s simulation ≤ 15 ms: `{k}`", fmt_ns(e.median), e.median <= 15e6)
     if py:
@@ -210,8 +212,8 @@ GROUP_TITLES = {
     "driver": "Virtual driver, one sub-step sample (the simulated world, not firmware)",
     "sensors": "Sensor models, one period",
     "controller": "Controller `step`, one period (seeded measurements)",
-    "closed_loop": "Closed loop `sim::ClosedLoop::step`, one period (sensors + controller + 10 ZOH sub-steps + driver)",
-    "simulation": "60 s at 1 kHz through `sim::run` (trace of 17 signals included)",
+    "closed_loop": "Closed loop `sim::ClosedLoop::step`, one period (sensors + controller + 10 ZOH sub-steps + driver; `step_oversampling1`: one sub-step)",
+    "simulation": "60 s at 1 kHz through `sim::run` (trace of 17 signals included; `60s_oversampling1`: one sub-step)",
     "analysis": "Linear analysis (host)",
     "analyze": "`sbw analyze` reproduction (library calls, no text formatting)",
 }
