@@ -306,6 +306,16 @@ def python_section(py: dict[str, Any]) -> list[str]:
         for r in py["rows"]:
             if "t_sbw_multisine" in r:
                 out.append(f"| {r['controller']} | {r['t_sbw_multisine'] * 1e3:.2f} ms |")
+    if all("best_sbw" in r for r in py["rows"]):
+        out.append("\nFastest of the runs (the least disturbed on a shared machine), next to the medians above:\n")
+        out.append("| controller | sbw.simulate | dlsim | forced_response | dlsim / sbw | forced_response / sbw |")
+        out.append("|---|---:|---:|---:|---:|---:|")
+        for r in py["rows"]:
+            out.append(
+                f"| {r['controller']} | {r['best_sbw'] * 1e3:.2f} ms | {r['best_dlsim'] * 1e3:.1f} ms | "
+                f"{r['best_forced_response'] * 1e3:.1f} ms | {r['best_dlsim'] / r['best_sbw']:.1f} × | "
+                f"{r['best_forced_response'] / r['best_sbw']:.1f} × |"
+            )
     return out
 
 

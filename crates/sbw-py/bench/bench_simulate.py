@@ -48,13 +48,20 @@ import linear_loop as ll  # noqa: E402
 import sbw  # noqa: E402
 
 
+BEST: dict[int, float] = {}
+
+
 def median_time(fn: Callable[[], Any], repeat: int) -> float:
+    """Median wall time of ``repeat`` runs; the fastest run is kept in
+    ``BEST[id(fn)]`` (on a shared machine the minimum is the least
+    disturbed estimate, the median the one quoted)."""
     fn()  # warm-up
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    BEST[id(fn)] = min(times)
     return statistics.median(times)
 
 
@@ -94,10 +101,17 @@ def main() -> None:
         w = np.column_stack([r["excitation.value"], r["excitation.rate"]])
         dl = ll.dlsim_closed_loop(p, controller)
         cl = ll.control_closed_loop(p, controller)
-        t_sbw = median_time(lambda: run("noise"), args.repeat)
-        t_multi = median_time(lambda: run("multisine"), args.repeat)
-        t_dlsim = median_time(lambda: signal.dlsim(dl, w), args.repeat)
-        t_fr = median_time(lambda: ct.forced_response(cl, r["t"], w.T), args.repeat)
+        fns: dict[str, Callable[[], Any]] = {
+            "sbw": lambda: run("noise"),
+            "multi": lambda: run("multisine"),
+            "dlsim": lambda: signal.dlsim(dl, w),
+            "fr": lambda: ct.forced_response(cl, r["t"], w.T),
+        }
+        t_sbw = median_time(fns["sbw"], args.repeat)
+        t_multi = median_time(fns["multi"], args.repeat)
+        t_dlsim = median_time(fns["dlsim"], args.repeat)
+        t_fr = median_time(fns["fr"], args.repeat)
+        best = {k: BEST[id(f)] for k, f in fns.items()}
         # Agreement on the plant outputs and the command (the tests' 1e-9).
         y_dl = signal.dlsim(dl, w)[1]
         y_fr = np.asarray(ct.forced_response(cl, r["t"], w.T).outputs)
@@ -117,6 +131,10 @@ def main() -> None:
                 t_forced_response=t_fr,
                 err_dlsim=e_dl,
                 err_forced_response=e_fr,
+                best_sbw=best["sbw"],
+                best_sbw_multisine=best["multi"],
+                best_dlsim=best["dlsim"],
+                best_forced_response=best["fr"],
             )
         )
     if args.json:
