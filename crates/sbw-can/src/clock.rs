@@ -65,6 +65,78 @@ impl Clock for MonotonicClock {
     }
 }
 
+/// Real time for the 1 kHz loop (Linux): `CLOCK_MONOTONIC` read with
+/// `clock_gettime`, and [`sleep_until`](Clock::sleep_until) as
+/// `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)`.
+///
+/// [`MonotonicClock`] sleeps for a *relative* interval computed from a
+/// reading taken just before: if the thread is preempted between the
+/// reading and the sleep, the wake-up is late by the preemption and the
+/// error accumulates over a run. An absolute deadline has neither
+/// problem, which is why a periodic loop uses this clock. Interrupted
+/// sleeps (`EINTR`) resume towards the same deadline.
+#[cfg(target_os = "linux")]
+#[derive(Clone, Copy, Debug)]
+pub struct RtClock {
+    /// `CLOCK_MONOTONIC` at creation.
+    epoch: Duration,
+}
+
+#[cfg(target_os = "linux")]
+impl RtClock {
+    /// A clock whose epoch is now.
+    #[must_use]
+    pub fn new() -> Self {
+        RtClock {
+            epoch: Self::raw_now(),
+        }
+    }
+
+    /// `CLOCK_MONOTONIC` since boot.
+    fn raw_now() -> Duration {
+        use nix::time::{clock_gettime, ClockId};
+        // CLOCK_MONOTONIC always exists on Linux; the call cannot fail with
+        // a valid clock id and a valid pointer (nix provides both).
+        clock_gettime(ClockId::CLOCK_MONOTONIC)
+            .map(Duration::from)
+            .unwrap_or_default()
+    }
+}
+
+#[cfg(target_os = "linux")]
+impl Default for RtClock {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(target_os = "linux")]
+impl Clock for RtClock {
+    fn now(&self) -> Duration {
+        Self::raw_now().saturating_sub(self.epoch)
+    }
+
+    fn sleep_until(&self, t: Duration) {
+        use nix::errno::Errno;
+        use nix::sys::time::TimeSpec;
+        use nix::time::{clock_nanosleep, ClockId, ClockNanosleepFlags};
+        let deadline = TimeSpec::from(self.epoch.saturating_add(t));
+        loop {
+            match clock_nanosleep(
+                ClockId::CLOCK_MONOTONIC,
+                ClockNanosleepFlags::TIMER_ABSTIME,
+                &deadline,
+            ) {
+                Err(Errno::EINTR) => continue,
+                // Ok, or an error that cannot occur with these arguments
+                // (EINVAL for an out-of-range time, ENOTSUP for the clock):
+                // never spin on it.
+                _ => return,
+            }
+        }
+    }
+}
+
 /// Simulated time, shared by every clone, advanced explicitly (nanosecond
 /// resolution, 584 years of range).
 #[derive(Clone, Debug, Default)]
@@ -125,6 +197,17 @@ mod tests {
         assert_eq!(c.now(), Duration::from_micros(10));
         c.advance(Duration::from_nanos(1));
         assert_eq!(c.now(), Duration::from_nanos(10_001));
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn rt_clock_sleeps_to_an_absolute_deadline() {
+        let c = RtClock::new();
+        let a = c.now();
+        c.sleep_until(a + Duration::from_millis(1));
+        assert!(c.now() >= a + Duration::from_millis(1));
+        // A deadline in the past returns at once (no error, no spin).
+        c.sleep_until(Duration::ZERO);
     }
 
     #[test]

@@ -11,6 +11,10 @@
 //! | `bus` | the `CanBus` trait, SocketCAN, a deterministic virtual bus with faults | yes |
 //! | `clock` | monotonic and simulated time for the bus and the runtime | yes |
 //! | `log` | MCAP and CSV signal logs | yes |
+//! | `ring` | the preallocated SPSC ring buffer between the loop and the logger | yes |
+//! | `logger` | the logging thread: raw frames and signals into MCAP and candump | yes |
+//! | `candump` | `candump -L` text logs: writer and line-numbered parser | yes |
+//! | `runtime` | the 1 kHz absolute-deadline loop, jitter histogram, real-time setup | yes |
 //!
 //! The codecs and E2E allocate nothing and build without std
 //! (`--no-default-features`, e.g. for `thumbv7em-none-eabihf`), so the same
@@ -44,9 +48,17 @@ pub mod frame;
 #[cfg(feature = "std")]
 pub mod bus;
 #[cfg(feature = "std")]
+pub mod candump;
+#[cfg(feature = "std")]
 pub mod clock;
 #[cfg(feature = "std")]
 pub mod log;
+#[cfg(feature = "std")]
+pub mod logger;
+#[cfg(feature = "std")]
+pub mod ring;
+#[cfg(feature = "std")]
+pub mod runtime;
 
 pub use codec::{DecodeError, EncodeError};
 pub use frame::CanFrame;

@@ -1,0 +1,540 @@
+//! Logging off the loop thread: the loop pushes fixed-size [`Record`]s
+//! into a preallocated [`ring`](crate::ring); a logger thread drains them
+//! into an MCAP (or CSV) [`Log`](crate::log::Log) and, optionally, a
+//! `candump -L` file.
+//!
+//! The loop's side, [`LogSender`], never blocks and never allocates: a
+//! full ring drops the record and counts it, and a signal with the wrong
+//! number of values is refused and counted, so neither a slow disk nor a
+//! programming slip can cost a deadline. [`Logger::finish`] drains what is
+//! left, writes the MCAP summary and returns the counts, including every
+//! loss.
+//!
+//! # Topics
+//!
+//! | topic | fields |
+//! |---|---|
+//! | `/can/rx`, `/can/tx` | `id`, `extended` (0/1), `remote` (0/1), `dlc`, `b0`…`b7` (bytes beyond the DLC are 0) |
+//! | each declared signal channel | its own fields |
+//!
+//! Frames are numbers like everything else in [`log`](crate::log), so
+//! Foxglove plots a byte or an id directly; the candump file keeps the
+//! same frames in the text form can-utils reads.
+//!
+//! ```no_run
+//! use std::time::Duration;
+//! use sbw_can::log::Channel;
+//! use sbw_can::logger::{Logger, LoggerConfig};
+//! use sbw_can::CanFrame;
+//!
+//! const SIGNALS: [Channel; 1] = [Channel::new("/measurement", &["theta_mot", "m_tb"])];
+//! let config = LoggerConfig::new(&SIGNALS).mcap("run.mcap").candump("run.log", "can0");
+//! let (mut tx, logger) = Logger::spawn(config).unwrap();
+//! let t = Duration::from_millis(1);
+//! tx.rx(t, &CanFrame::standard(0x211, &[0; 8]).unwrap());
+//! tx.signal(t, 0, &[0.01, 0.2]);
+//! let stats = logger.finish().unwrap();
+//! assert_eq!(stats.dropped, 0);
+//! ```
+
+use core::fmt;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, SystemTime};
+
+use crate::candump::{CandumpWriter, Direction};
+use crate::log::{Channel, Log, LogError};
+use crate::ring::{self, Consumer, Producer};
+use crate::CanFrame;
+
+/// The most values one signal record carries.
+pub const MAX_SIGNAL_VALUES: usize = 8;
+
+/// The frame channels every log starts with.
+pub const FRAME_CHANNELS: [Channel; 2] = [
+    Channel::new("/can/rx", FRAME_FIELDS),
+    Channel::new("/can/tx", FRAME_FIELDS),
+];
+
+const FRAME_FIELDS: &[&str] = &[
+    "id", "extended", "remote", "dlc", "b0", "b1", "b2", "b3", "b4", "b5", "b6", "b7",
+];
+
+/// One log record, `Copy` and fixed-size so the ring holds it by value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Record {
+    /// A frame received or sent at `t` (clock time).
+    Frame {
+        /// Time on the loop's clock.
+        t: Duration,
+        /// Received or sent.
+        direction: Direction,
+        /// The frame.
+        frame: CanFrame,
+    },
+    /// Values of a declared signal channel.
+    Signal {
+        /// Time on the loop's clock.
+        t: Duration,
+        /// The channel's index in [`LoggerConfig::signals`].
+        channel: u8,
+        /// How many of `values` are used.
+        len: u8,
+        /// The values.
+        values: [f64; MAX_SIGNAL_VALUES],
+    },
+}
+
+/// What to log where.
+#[derive(Clone, Debug)]
+pub struct LoggerConfig {
+    /// Signal channels (at most [`MAX_SIGNAL_VALUES`] fields each).
+    pub signals: Vec<Channel>,
+    /// MCAP (`.mcap`) or CSV (`.csv`) log of frames and signals.
+    pub log: Option<PathBuf>,
+    /// `candump -L` file of the frames, and its interface name.
+    pub candump: Option<(PathBuf, String)>,
+    /// Metadata for the MCAP `sbw` record.
+    pub metadata: Vec<(String, String)>,
+    /// Ring capacity in records (default 65 536: 16 s of four records per
+    /// millisecond before anything is dropped if the logger stalls).
+    pub capacity: usize,
+    /// How long the logger sleeps when the ring is empty (default 2 ms).
+    pub poll: Duration,
+    /// The wall-clock time of clock time zero, for candump timestamps
+    /// (`None`: clock time is written as is, from 0 s).
+    pub wall_clock_origin: Option<SystemTime>,
+}
+
+impl LoggerConfig {
+    /// Default capacity.
+    pub const DEFAULT_CAPACITY: usize = 65_536;
+
+    /// Log `signals` (plus the frames), with no output file yet.
+    #[must_use]
+    pub fn new(signals: &[Channel]) -> Self {
+        LoggerConfig {
+            signals: signals.to_vec(),
+            log: None,
+            candump: None,
+            metadata: Vec::new(),
+            capacity: Self::DEFAULT_CAPACITY,
+            poll: Duration::from_millis(2),
+            wall_clock_origin: None,
+        }
+    }
+
+    /// Write frames and signals to `path` (`.mcap` or `.csv`).
+    #[must_use]
+    pub fn mcap(mut self, path: impl AsRef<Path>) -> Self {
+        self.log = Some(path.as_ref().to_path_buf());
+        self
+    }
+
+    /// Also write the frames as a `candump -L` file labelled `iface`.
+    #[must_use]
+    pub fn candump(mut self, path: impl AsRef<Path>, iface: &str) -> Self {
+        self.candump = Some((path.as_ref().to_path_buf(), iface.to_string()));
+        self
+    }
+
+    /// The ring capacity.
+    #[must_use]
+    pub fn capacity(mut self, records: usize) -> Self {
+        self.capacity = records;
+        self
+    }
+
+    /// Add a metadata entry.
+    #[must_use]
+    pub fn metadata(mut self, key: &str, value: impl Into<String>) -> Self {
+        self.metadata.push((key.to_string(), value.into()));
+        self
+    }
+
+    /// Candump timestamps as wall-clock time: clock time `t` is written as
+    /// `origin + t` since the Unix epoch.
+    #[must_use]
+    pub fn wall_clock_origin(mut self, origin: SystemTime) -> Self {
+        self.wall_clock_origin = Some(origin);
+        self
+    }
+}
+
+/// Why the logger could not start or finish.
+#[derive(Debug)]
+pub enum LoggerError {
+    /// A signal channel declares more than [`MAX_SIGNAL_VALUES`] fields,
+    /// or more than 255 channels were declared.
+    TooWide(&'static str),
+    /// The MCAP / CSV log failed.
+    Log(LogError),
+    /// The candump file failed.
+    Candump {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The logger thread panicked.
+    Panicked,
+}
+
+impl fmt::Display for LoggerError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LoggerError::TooWide(topic) => write!(
+                f,
+                "log channel {topic}: more than {MAX_SIGNAL_VALUES} fields (or more than 255 channels)"
+            ),
+            LoggerError::Log(e) => write!(f, "{e}"),
+            LoggerError::Candump { path, source } => {
+                write!(f, "{}: cannot write candump log: {source}", path.display())
+            }
+            LoggerError::Panicked => f.write_str("the logger thread panicked"),
+        }
+    }
+}
+
+impl std::error::Error for LoggerError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            LoggerError::Log(e) => Some(e),
+            LoggerError::Candump { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+impl From<LogError> for LoggerError {
+    fn from(e: LogError) -> Self {
+        LoggerError::Log(e)
+    }
+}
+
+/// The loop's side: push records, never block.
+pub struct LogSender {
+    ring: Producer<Record>,
+    widths: Vec<u8>,
+    rejected: u64,
+}
+
+impl LogSender {
+    /// Log a received frame; `false` if the ring was full (counted).
+    pub fn rx(&mut self, t: Duration, frame: &CanFrame) -> bool {
+        self.ring.push(Record::Frame {
+            t,
+            direction: Direction::Rx,
+            frame: *frame,
+        })
+    }
+
+    /// Log a sent frame; `false` if the ring was full (counted).
+    pub fn tx(&mut self, t: Duration, frame: &CanFrame) -> bool {
+        self.ring.push(Record::Frame {
+            t,
+            direction: Direction::Tx,
+            frame: *frame,
+        })
+    }
+
+    /// Log `values` of signal channel `channel`; `false` if the ring was
+    /// full (counted as dropped) or the channel / value count does not
+    /// match the declaration (counted as rejected).
+    pub fn signal(&mut self, t: Duration, channel: usize, values: &[f64]) -> bool {
+        match self.widths.get(channel) {
+            Some(&w) if usize::from(w) == values.len() => {
+                let mut v = [0.0; MAX_SIGNAL_VALUES];
+                v[..values.len()].copy_from_slice(values);
+                self.ring.push(Record::Signal {
+                    t,
+                    channel: channel as u8,
+                    len: w,
+                    values: v,
+                })
+            }
+            _ => {
+                self.rejected += 1;
+                false
+            }
+        }
+    }
+
+    /// Records dropped because the ring was full.
+    #[must_use]
+    pub fn dropped(&self) -> u64 {
+        self.ring.dropped()
+    }
+
+    /// Signal records refused for a wrong channel or value count.
+    #[must_use]
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+}
+
+/// What the logger wrote and lost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoggerStats {
+    /// Received frames written.
+    pub rx_frames: u64,
+    /// Sent frames written.
+    pub tx_frames: u64,
+    /// Signal records written.
+    pub signals: u64,
+    /// Records dropped because the ring was full.
+    pub dropped: u64,
+    /// Records whose time was earlier than the previous record's and was
+    /// raised to it (the log's time must not decrease).
+    pub time_raised: u64,
+    /// The most records that waited in the ring at once.
+    pub high_water: usize,
+}
+
+impl fmt::Display for LoggerStats {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "log: {} rx frames, {} tx frames, {} signal records, {} dropped (ring full), \
+             ring high-water {}",
+            self.rx_frames, self.tx_frames, self.signals, self.dropped, self.high_water
+        )?;
+        if self.time_raised > 0 {
+            write!(f, ", {} out-of-order times raised", self.time_raised)?;
+        }
+        Ok(())
+    }
+}
+
+/// The logger thread.
+pub struct Logger {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<Result<LoggerStats, LoggerError>>>,
+}
+
+struct Sink {
+    log: Option<Log>,
+    candump: Option<(PathBuf, CandumpWriter<BufWriter<File>>)>,
+    origin: Duration,
+    signal_base: usize,
+    last_t: Duration,
+    stats: LoggerStats,
+    frame_values: [f64; 12],
+}
+
+impl Sink {
+    fn write(&mut self, r: &Record) -> Result<(), LoggerError> {
+        let t = match r {
+            Record::Frame { t, .. } | Record::Signal { t, .. } => *t,
+        };
+        let t = if t < self.last_t {
+            self.stats.time_raised += 1;
+            self.last_t
+        } else {
+            t
+        };
+        self.last_t = t;
+        match r {
+            Record::Frame {
+                direction, frame, ..
+            } => {
+                let channel = match direction {
+                    Direction::Rx => {
+                        self.stats.rx_frames += 1;
+                        0
+                    }
+                    Direction::Tx => {
+                        self.stats.tx_frames += 1;
+                        1
+                    }
+                };
+                if let Some(log) = &mut self.log {
+                    let v = &mut self.frame_values;
+                    v[0] = f64::from(frame.raw_id());
+                    v[1] = f64::from(u8::from(frame.is_extended()));
+                    v[2] = f64::from(u8::from(frame.is_remote_frame()));
+                    v[3] = frame.dlc() as f64;
+                    for (dst, b) in v[4..].iter_mut().zip(frame.data_padded()) {
+                        *dst = f64::from(*b);
+                    }
+                    log.write(t.as_secs_f64(), channel, &self.frame_values)?;
+                }
+                if let Some((path, w)) = &mut self.candump {
+                    w.write(self.origin + t, frame, Some(*direction))
+                        .map_err(|source| LoggerError::Candump {
+                            path: path.clone(),
+                            source,
+                        })?;
+                }
+            }
+            Record::Signal {
+                channel,
+                len,
+                values,
+                ..
+            } => {
+                self.stats.signals += 1;
+                if let Some(log) = &mut self.log {
+                    log.write(
+                        t.as_secs_f64(),
+                        self.signal_base + usize::from(*channel),
+                        &values[..usize::from(*len)],
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<LoggerStats, LoggerError> {
+        if let Some(log) = self.log {
+            log.finish()?;
+        }
+        if let Some((path, w)) = self.candump {
+            w.finish()
+                .map_err(|source| LoggerError::Candump { path, source })?;
+        }
+        Ok(self.stats)
+    }
+}
+
+fn drain(ring: &mut Consumer<Record>, sink: &mut Sink) -> Result<usize, LoggerError> {
+    sink.stats.high_water = sink.stats.high_water.max(ring.len());
+    let mut n = 0;
+    while let Some(r) = ring.pop() {
+        sink.write(&r)?;
+        n += 1;
+    }
+    Ok(n)
+}
+
+impl Logger {
+    /// Open the outputs (errors here, before the loop starts) and start
+    /// the logger thread. Returns the loop's sender and the thread handle.
+    pub fn spawn(config: LoggerConfig) -> Result<(LogSender, Logger), LoggerError> {
+        if config.signals.len() > 255 - FRAME_CHANNELS.len() {
+            return Err(LoggerError::TooWide("(signals)"));
+        }
+        let mut widths = Vec::with_capacity(config.signals.len());
+        for ch in &config.signals {
+            if ch.fields.len() > MAX_SIGNAL_VALUES {
+                return Err(LoggerError::TooWide(ch.topic));
+            }
+            widths.push(ch.fields.len() as u8);
+        }
+        let mut channels = FRAME_CHANNELS.to_vec();
+        channels.extend_from_slice(&config.signals);
+        let meta: Vec<(&str, String)> = config
+            .metadata
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.clone()))
+            .collect();
+        let log = match &config.log {
+            Some(p) => Some(Log::create(p, &channels, &meta)?),
+            None => None,
+        };
+        let candump = match &config.candump {
+            Some((path, iface)) => {
+                let file = File::create(path).map_err(|source| LoggerError::Candump {
+                    path: path.clone(),
+                    source,
+                })?;
+                let w = CandumpWriter::new(BufWriter::new(file), iface).map_err(|source| {
+                    LoggerError::Candump {
+                        path: path.clone(),
+                        source,
+                    }
+                })?;
+                Some((path.clone(), w))
+            }
+            None => None,
+        };
+        let origin = config
+            .wall_clock_origin
+            .and_then(|o| o.duration_since(SystemTime::UNIX_EPOCH).ok())
+            .unwrap_or_default();
+        let mut sink = Sink {
+            log,
+            candump,
+            origin,
+            signal_base: FRAME_CHANNELS.len(),
+            last_t: Duration::ZERO,
+            stats: LoggerStats::default(),
+            frame_values: [0.0; 12],
+        };
+        let (producer, mut consumer) = ring::channel(config.capacity);
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop_flag = Arc::clone(&stop);
+        let poll = config.poll;
+        let thread = std::thread::Builder::new()
+            .name("sbw-logger".into())
+            .spawn(move || {
+                let result = (|| {
+                    loop {
+                        // Read the flag before draining: whatever was pushed
+                        // before `finish` set it is drained by this pass.
+                        let stopping = stop_flag.load(Ordering::Acquire);
+                        let n = drain(&mut consumer, &mut sink)?;
+                        if stopping {
+                            break;
+                        }
+                        if n == 0 {
+                            if !consumer.producer_alive() {
+                                drain(&mut consumer, &mut sink)?;
+                                break;
+                            }
+                            std::thread::sleep(poll);
+                        }
+                    }
+                    Ok(())
+                })();
+                sink.stats.dropped = consumer.dropped();
+                result.and_then(|()| sink.finish())
+            })
+            .map_err(|source| LoggerError::Candump {
+                path: PathBuf::from("(logger thread)"),
+                source,
+            })?;
+        Ok((
+            LogSender {
+                ring: producer,
+                widths,
+                rejected: 0,
+            },
+            Logger {
+                stop,
+                thread: Some(thread),
+            },
+        ))
+    }
+
+    /// Whether the thread is still running (it stops early only on a write
+    /// error, which [`finish`](Self::finish) returns).
+    #[must_use]
+    pub fn is_running(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+
+    /// Drain what is left, close the files (MCAP summary and index) and
+    /// return the counts. Records pushed after this call starts may or
+    /// may not be written.
+    pub fn finish(mut self) -> Result<LoggerStats, LoggerError> {
+        self.stop.store(true, Ordering::Release);
+        match self.thread.take() {
+            Some(t) => t.join().map_err(|_| LoggerError::Panicked)?,
+            None => Err(LoggerError::Panicked),
+        }
+    }
+}
+
+impl Drop for Logger {
+    /// Stops the thread without waiting for it; call
+    /// [`finish`](Self::finish) to get the files closed and the errors.
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Release);
+    }
+}
