@@ -30,6 +30,8 @@ enum Command {
     /// Show, check or write parameter sets.
     #[command(subcommand)]
     Params(cli::params::ParamsCommand),
+    /// Decode a candump -L log with the CAN codecs: summary, optional CSV.
+    Replay(cli::replay::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +40,7 @@ fn main() -> ExitCode {
         Command::Analyze(a) => cli::analyze::run(&a),
         Command::Demo(a) => cli::demo::run(&a),
         Command::Params(c) => cli::params::run(&c),
+        Command::Replay(a) => cli::replay::run(&a),
         Command::Simulate(a) => cli::simulate::run(&a),
     };
     match result {

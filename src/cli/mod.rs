@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod demo;
 pub mod params;
+pub mod replay;
 pub mod simulate;
 
 use sbw::core::params::Params;

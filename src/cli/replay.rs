@@ -1,0 +1,396 @@
+//! `sbw replay FILE`: decode a `candump -L` log with the same codecs the
+//! runtime uses, summarise it, and optionally write the decoded signals.
+//!
+//! Every frame is accounted for: decoded, a decode error (counted per id,
+//! the first one quoted with its line), an unknown id (counted and listed),
+//! or a bus error frame. A line that is not candump syntax stops the replay
+//! with its line number: a log that cannot be read completely is not
+//! summarised as if it were.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Write};
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+use sbw::can::candump::{CandumpReader, Payload};
+use sbw::can::codec::odrive::{self, NodeId};
+use sbw::can::codec::sensowheel::{self, Mode};
+use sbw::can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
+use sbw::can::e2e::E2eStatus;
+use sbw::can::{CanFrame, DecodeError};
+
+use super::Error;
+
+/// The drive protocol on the logged bus.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MotorArg {
+    /// SENSO-Wheel normal mode (0x200, 0x201, 0x210, 0x211).
+    Sensowheel,
+    /// ODrive CANSimple (node id from --node-id).
+    Odrive,
+}
+
+/// Arguments of `sbw replay`.
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// The `candump -L` log to decode.
+    pub file: PathBuf,
+    /// The drive protocol on the bus.
+    #[arg(long, value_enum, default_value = "sensowheel")]
+    pub motor: MotorArg,
+    /// The ODrive's node id (0..=63; --motor odrive only, default 0).
+    #[arg(long)]
+    pub node_id: Option<u8>,
+    /// Write the decoded signals as CSV rows `t,line,id,message,signal,value`
+    /// (t in seconds from the first frame; SI units).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// One decoded message: its name and (signal, value) pairs.
+struct Decoded {
+    message: &'static str,
+    signals: Vec<(&'static str, f64)>,
+}
+
+fn flag(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// What a frame is, by id, before decoding.
+enum Kind {
+    Known(&'static str),
+    Unknown,
+}
+
+struct Decoder {
+    motor: MotorArg,
+    node: NodeId,
+    sensor: TorqueSensorReceiver,
+    sensor_id: u32,
+    e2e: BTreeMap<&'static str, u64>,
+}
+
+impl Decoder {
+    fn kind(&self, f: &CanFrame) -> Kind {
+        if f.is_extended() {
+            return Kind::Unknown;
+        }
+        let id = f.raw_id();
+        if id == self.sensor_id {
+            return Kind::Known("torque_sensor");
+        }
+        match self.motor {
+            MotorArg::Sensowheel => match u16::try_from(id).unwrap_or(u16::MAX) {
+                sensowheel::CONTROL_ID => Kind::Known("sensowheel.control"),
+                sensowheel::COMMAND_ID => Kind::Known("sensowheel.command"),
+                sensowheel::STATUS_ID => Kind::Known("sensowheel.status"),
+                sensowheel::FEEDBACK_ID => Kind::Known("sensowheel.feedback"),
+                _ => Kind::Unknown,
+            },
+            MotorArg::Odrive => match odrive::split_id(id) {
+                Some((node, cmd)) if node == self.node => match cmd {
+                    odrive::cmd::HEARTBEAT => Kind::Known("odrive.heartbeat"),
+                    odrive::cmd::SET_AXIS_STATE => Kind::Known("odrive.set_axis_state"),
+                    odrive::cmd::GET_ENCODER_ESTIMATES if f.is_remote_frame() => {
+                        Kind::Known("odrive.encoder_estimates_request")
+                    }
+                    odrive::cmd::GET_ENCODER_ESTIMATES => Kind::Known("odrive.encoder_estimates"),
+                    odrive::cmd::SET_CONTROLLER_MODE => Kind::Known("odrive.set_controller_mode"),
+                    odrive::cmd::SET_INPUT_TORQUE => Kind::Known("odrive.set_input_torque"),
+                    _ => Kind::Unknown,
+                },
+                _ => Kind::Unknown,
+            },
+        }
+    }
+
+    fn decode(&mut self, message: &'static str, f: &CanFrame) -> Result<Decoded, String> {
+        let e = |e: DecodeError| e.to_string();
+        let n = self.node;
+        let signals: Vec<(&'static str, f64)> = match message {
+            "torque_sensor" => {
+                let r = self.sensor.receive(Some(f));
+                let status = match r.status {
+                    E2eStatus::Ok => "ok",
+                    E2eStatus::Repeated => "repeated",
+                    E2eStatus::WrongSequence => "wrong sequence",
+                    E2eStatus::Error => "error",
+                    E2eStatus::NoData => "no data",
+                };
+                *self.e2e.entry(status).or_default() += 1;
+                match r.sample {
+                    Some(Ok(s)) => vec![
+                        ("m_tb", s.m_tb),
+                        ("fault", flag(s.fault)),
+                        ("saturated", flag(s.saturated)),
+                        ("counter_delta", f64::from(r.delta)),
+                    ],
+                    Some(Err(err)) => return Err(e(err)),
+                    // Intact but stale or out of sequence, or corrupted: the
+                    // E2E tally reports it; no value is offered.
+                    None if r.status == E2eStatus::Error => {
+                        return Err("E2E check failed (CRC, Data ID, length or counter)".into())
+                    }
+                    None => Vec::new(),
+                }
+            }
+            "sensowheel.control" => {
+                let c = sensowheel::Control::decode_frame(f).map_err(e)?;
+                vec![
+                    ("transition", f64::from(c.transition.raw())),
+                    ("end_stop", c.end_stop),
+                    ("torque_limit", c.torque_limit),
+                    ("torque_limit_beyond", c.torque_limit_beyond),
+                    ("can_watchdog_off", flag(c.can_watchdog_off)),
+                ]
+            }
+            "sensowheel.command" => {
+                let c = sensowheel::Command::decode_frame(f).map_err(e)?;
+                vec![
+                    ("torque", c.torque),
+                    ("friction", c.friction),
+                    ("damping", c.damping),
+                    ("stiffness", c.stiffness),
+                ]
+            }
+            "sensowheel.status" => {
+                let s = sensowheel::Status::decode_frame(f).map_err(e)?;
+                let mode = match s.mode {
+                    Mode::Normal => 1,
+                    Mode::Other(m) => m,
+                };
+                vec![
+                    ("state", f64::from(s.state.raw())),
+                    ("mode", f64::from(mode)),
+                    ("can_watchdog_off", flag(s.can_watchdog_off)),
+                    ("errors", f64::from(s.errors.bits())),
+                ]
+            }
+            "sensowheel.feedback" => {
+                let fb = sensowheel::Feedback::decode_frame(f).map_err(e)?;
+                vec![
+                    ("position", fb.position),
+                    ("rate", fb.rate),
+                    ("torque", fb.torque),
+                ]
+            }
+            "odrive.heartbeat" => {
+                let h = odrive::Heartbeat::decode_frame(n, f).map_err(e)?;
+                vec![
+                    ("axis_error", f64::from(h.axis_error.bits())),
+                    ("axis_state", f64::from(h.axis_state.raw())),
+                ]
+            }
+            "odrive.set_axis_state" => {
+                let s = odrive::SetAxisState::decode_frame(n, f).map_err(e)?;
+                vec![("requested_state", f64::from(s.requested.raw()))]
+            }
+            "odrive.encoder_estimates_request" => Vec::new(),
+            "odrive.encoder_estimates" => {
+                let x = odrive::EncoderEstimates::decode_frame(n, f).map_err(e)?;
+                vec![("position", x.position), ("velocity", x.velocity)]
+            }
+            "odrive.set_controller_mode" => {
+                let m = odrive::SetControllerMode::decode_frame(n, f).map_err(e)?;
+                vec![
+                    ("control_mode", f64::from(m.control_mode.raw())),
+                    ("input_mode", f64::from(m.input_mode.raw())),
+                ]
+            }
+            "odrive.set_input_torque" => {
+                let t = odrive::SetInputTorque::decode_frame(n, f).map_err(e)?;
+                vec![("torque", t.torque)]
+            }
+            other => return Err(format!("no decoder for {other}")),
+        };
+        Ok(Decoded { message, signals })
+    }
+}
+
+#[derive(Default)]
+struct IdStats {
+    message: Option<&'static str>,
+    frames: u64,
+    errors: u64,
+    first_error: Option<(usize, String)>,
+}
+
+fn id_text(f: &CanFrame) -> String {
+    if f.is_extended() {
+        format!("0x{:08X}", f.raw_id())
+    } else {
+        format!("0x{:03X}", f.raw_id())
+    }
+}
+
+fn secs(d: Duration) -> String {
+    format!("{}.{:06}", d.as_secs(), d.subsec_micros())
+}
+
+/// Run `sbw replay`.
+pub fn run(args: &ReplayArgs) -> Result<(), Error> {
+    let node_raw = match (args.motor, args.node_id) {
+        (MotorArg::Sensowheel, Some(_)) => {
+            return Err("--node-id applies to --motor odrive only".into())
+        }
+        (_, n) => n.unwrap_or(0),
+    };
+    let node = NodeId::new(node_raw)
+        .ok_or_else(|| format!("--node-id {node_raw} outside 0..={}", NodeId::MAX))?;
+    let input =
+        File::open(&args.file).map_err(|e| format!("{}: cannot open: {e}", args.file.display()))?;
+    let sensor_cfg = TorqueSensorConfig::DEFAULT;
+    let mut decoder = Decoder {
+        motor: args.motor,
+        node,
+        sensor: TorqueSensorReceiver::new(sensor_cfg).map_err(|e| e.to_string())?,
+        sensor_id: u32::from(sensor_cfg.id.as_raw()),
+        e2e: BTreeMap::new(),
+    };
+    let mut csv = match &args.out {
+        Some(p) => {
+            let f = File::create(p).map_err(|e| format!("{}: cannot create: {e}", p.display()))?;
+            let mut w = BufWriter::new(f);
+            writeln!(w, "t,line,id,message,signal,value")?;
+            Some((p.as_path(), w))
+        }
+        None => None,
+    };
+
+    // Keyed by (extended, id, remote): an RTR and the data frame answering
+    // it share an id but are different messages.
+    let mut by_id: BTreeMap<(bool, u32, bool), IdStats> = BTreeMap::new();
+    let mut ifaces: BTreeMap<String, u64> = BTreeMap::new();
+    let (mut frames, mut error_frames, mut decode_errors, mut rows) = (0u64, 0u64, 0u64, 0u64);
+    let mut span: Option<(Duration, Duration)> = None;
+    for item in CandumpReader::new(BufReader::new(input)) {
+        let (line, entry) = item.map_err(|e| format!("{}: {e}", args.file.display()))?;
+        *ifaces.entry(entry.iface.clone()).or_default() += 1;
+        let t = entry.time;
+        span = Some(match span {
+            None => (t, t),
+            Some((a, b)) => (a.min(t), b.max(t)),
+        });
+        let f = match entry.payload {
+            Payload::Frame(f) => f,
+            Payload::ErrorFrame { .. } => {
+                error_frames += 1;
+                continue;
+            }
+        };
+        frames += 1;
+        let stats = by_id
+            .entry((f.is_extended(), f.raw_id(), f.is_remote_frame()))
+            .or_default();
+        stats.frames += 1;
+        let Kind::Known(message) = decoder.kind(&f) else {
+            continue;
+        };
+        stats.message = Some(message);
+        match decoder.decode(message, &f) {
+            Ok(d) => {
+                if let Some((path, w)) = &mut csv {
+                    let t0 = span.map(|s| s.0).unwrap_or(t);
+                    let rel = t.saturating_sub(t0).as_secs_f64();
+                    for (signal, value) in &d.signals {
+                        writeln!(
+                            w,
+                            "{rel:.6},{line},{},{},{signal},{value:?}",
+                            id_text(&f),
+                            d.message
+                        )
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                        rows += 1;
+                    }
+                }
+            }
+            Err(msg) => {
+                decode_errors += 1;
+                stats.errors += 1;
+                if stats.first_error.is_none() {
+                    stats.first_error = Some((line, msg));
+                }
+            }
+        }
+    }
+    if let Some((path, mut w)) = csv.take() {
+        w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+
+    let mut out = std::io::stdout().lock();
+    let ifaces: Vec<String> = ifaces
+        .into_iter()
+        .map(|(k, n)| format!("{k} ({n})"))
+        .collect();
+    match span {
+        Some((a, b)) => writeln!(
+            out,
+            "{}: {frames} frames, {error_frames} error frames, over {:.6} s ({} .. {}) on {}",
+            args.file.display(),
+            (b - a).as_secs_f64(),
+            secs(a),
+            secs(b),
+            ifaces.join(", ")
+        )?,
+        None => writeln!(out, "{}: no frames", args.file.display())?,
+    }
+    if !by_id.is_empty() {
+        writeln!(
+            out,
+            "{:<10}  {:<34}  {:>8}  {:>6}",
+            "id", "message", "frames", "errors"
+        )?;
+    }
+    let mut unknown_ids = std::collections::BTreeSet::new();
+    let mut unknown_frames = 0u64;
+    for ((ext, id, remote), s) in &by_id {
+        let mut idt = if *ext {
+            format!("0x{id:08X}")
+        } else {
+            format!("0x{id:03X}")
+        };
+        if *remote {
+            idt.push_str(" RTR");
+        }
+        let name = s.message.unwrap_or("(unknown id)");
+        if s.message.is_none() {
+            unknown_ids.insert((*ext, *id));
+            unknown_frames += s.frames;
+        }
+        write!(
+            out,
+            "{idt:<10}  {name:<34}  {:>8}  {:>6}",
+            s.frames, s.errors
+        )?;
+        if let Some((line, msg)) = &s.first_error {
+            write!(out, "  first at line {line}: {msg}")?;
+        }
+        writeln!(out)?;
+    }
+    writeln!(
+        out,
+        "decoded {} frames, {decode_errors} decode errors, {} unknown ids ({} frames)",
+        frames - unknown_frames - decode_errors,
+        unknown_ids.len(),
+        unknown_frames
+    )?;
+    if !decoder.e2e.is_empty() {
+        let e2e: Vec<String> = decoder
+            .e2e
+            .iter()
+            .map(|(k, n)| format!("{n} {k}"))
+            .collect();
+        writeln!(out, "torque sensor E2E: {}", e2e.join(", "))?;
+    }
+    if let Some(p) = &args.out {
+        writeln!(out, "wrote {rows} signal rows to {}", p.display())?;
+    }
+    Ok(())
+}
