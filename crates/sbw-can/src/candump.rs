@@ -356,7 +356,7 @@ fn parse_data(s: &str) -> Result<([u8; 8], usize), ErrorKind> {
     let mut data = [0u8; 8];
     let mut n = 0;
     let hex: Vec<u8> = s.bytes().filter(|&b| b != b'.').collect();
-    if hex.len() % 2 != 0 || !hex.iter().all(u8::is_ascii_hexdigit) {
+    if !hex.len().is_multiple_of(2) || !hex.iter().all(u8::is_ascii_hexdigit) {
         return Err(ErrorKind::Data(s.to_string()));
     }
     if hex.len() / 2 > 8 {

@@ -1,6 +1,6 @@
 //! Logging off the loop thread: the loop pushes fixed-size [`Record`]s
-//! into a preallocated [`ring`](crate::ring); a logger thread drains them
-//! into an MCAP (or CSV) [`Log`](crate::log::Log) and, optionally, a
+//! into a preallocated [`ring`]; a logger thread drains them
+//! into an MCAP (or CSV) [`Log`] and, optionally, a
 //! `candump -L` file.
 //!
 //! The loop's side, [`LogSender`], never blocks and never allocates: a

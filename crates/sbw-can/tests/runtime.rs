@@ -318,3 +318,34 @@ fn real_time_run_on_the_monotonic_clock() {
             .count()
     );
 }
+
+/// The 10 s figure for the notes: `cargo test -p sbw-can --test runtime
+/// -- --ignored --nocapture ten_second`. Prints the summary and the
+/// non-empty histogram buckets; asserts only the counts.
+#[test]
+#[ignore = "takes 10 s of wall time; run by hand for the jitter figures"]
+fn ten_second_real_run() {
+    let config = RuntimeConfig::new(MS)
+        .with_duration(Duration::from_secs(10))
+        .with_realtime(RtRequest {
+            cpu: Some(1),
+            ..RtRequest::best_effort()
+        });
+    let mut rt = Runtime::new(config, RtClock::new()).unwrap();
+    let s = rt.run(|_| ControlFlow::Continue(()));
+    println!("{s}");
+    let h = rt.lateness_histogram();
+    let mut coarse = std::collections::BTreeMap::<u64, u64>::new();
+    for (lo, n) in h.nonempty_buckets() {
+        // 10 µs bins below 100 µs, 100 µs bins above.
+        let us = lo.as_micros() as u64;
+        let bin = if us < 100 { us / 10 * 10 } else { us / 100 * 100 };
+        *coarse.entry(bin).or_default() += n;
+    }
+    println!("lateness histogram (bin start µs: count):");
+    for (bin, n) in coarse {
+        println!("  {bin:>6}: {n}");
+    }
+    println!("  beyond {:?}: {}", h.bucket_width() * h.buckets() as u32, h.overflow());
+    assert_eq!(s.ticks + s.missed, 10_000);
+}

@@ -239,7 +239,7 @@ mod tests {
         h.record(us(100));
         assert_eq!(h.overflow(), 1);
         assert_eq!(h.quantile(1.0), us(100));
-        assert_eq!(h.quantile(0.5), us(1));
+        assert_eq!(h.quantile(0.5), us(2)); // upper edge of [1, 2) µs
         assert_eq!(h.mean(), Duration::from_nanos(50_500));
         let b: Vec<_> = h.nonempty_buckets().collect();
         assert_eq!(b, vec![(us(1), 1)]);
