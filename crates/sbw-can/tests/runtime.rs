@@ -325,12 +325,17 @@ fn real_time_run_on_the_monotonic_clock() {
 #[test]
 #[ignore = "takes 10 s of wall time; run by hand for the jitter figures"]
 fn ten_second_real_run() {
-    let config = RuntimeConfig::new(MS)
-        .with_duration(Duration::from_secs(10))
-        .with_realtime(RtRequest {
+    // SBW_RT=none: the same run without real-time requests, for comparison.
+    let rt_request = match std::env::var("SBW_RT").as_deref() {
+        Ok("none") => RtRequest::NONE,
+        _ => RtRequest {
             cpu: Some(1),
             ..RtRequest::best_effort()
-        });
+        },
+    };
+    let config = RuntimeConfig::new(MS)
+        .with_duration(Duration::from_secs(10))
+        .with_realtime(rt_request);
     let mut rt = Runtime::new(config, RtClock::new()).unwrap();
     let s = rt.run(|_| ControlFlow::Continue(()));
     println!("{s}");
@@ -339,13 +344,21 @@ fn ten_second_real_run() {
     for (lo, n) in h.nonempty_buckets() {
         // 10 µs bins below 100 µs, 100 µs bins above.
         let us = lo.as_micros() as u64;
-        let bin = if us < 100 { us / 10 * 10 } else { us / 100 * 100 };
+        let bin = if us < 100 {
+            us / 10 * 10
+        } else {
+            us / 100 * 100
+        };
         *coarse.entry(bin).or_default() += n;
     }
     println!("lateness histogram (bin start µs: count):");
     for (bin, n) in coarse {
         println!("  {bin:>6}: {n}");
     }
-    println!("  beyond {:?}: {}", h.bucket_width() * h.buckets() as u32, h.overflow());
+    println!(
+        "  beyond {:?}: {}",
+        h.bucket_width() * h.buckets() as u32,
+        h.overflow()
+    );
     assert_eq!(s.ticks + s.missed, 10_000);
 }

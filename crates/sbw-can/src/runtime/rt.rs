@@ -9,7 +9,13 @@
 //! if the run locked it, so a caller (a test harness, the CLI after the
 //! loop) is not left running at real-time priority.
 //!
-//! This is the only module of the crate with `unsafe`: `nix` wraps
+//! `MCL_FUTURE` has a cost to know about: in a process without
+//! `CAP_IPC_LOCK` whose locked memory fits `RLIMIT_MEMLOCK` at the call,
+//! later mappings beyond the limit (a large allocation, a new thread's
+//! stack) fail while the lock is held. A rig grants the capability or
+//! raises the limit; elsewhere leave `lock_memory` off.
+//!
+//! With `ring`, this is the only module of the crate with `unsafe`: `nix` wraps
 //! `mlockall` and `sched_setaffinity` safely but not
 //! `pthread_setschedparam`, which is called through `libc` below.
 #![allow(unsafe_code)]
