@@ -100,8 +100,9 @@ pub struct LoggerConfig {
     pub candump: Option<(PathBuf, String)>,
     /// Metadata for the MCAP `sbw` record.
     pub metadata: Vec<(String, String)>,
-    /// Ring capacity in records (default 65 536: 16 s of four records per
-    /// millisecond before anything is dropped if the logger stalls).
+    /// Ring capacity in records (default 16 384, about 1.5 MiB: 4 s of four
+    /// records per millisecond before anything is dropped if the logger
+    /// stalls; it normally drains every 2 ms).
     pub capacity: usize,
     /// How long the logger sleeps when the ring is empty (default 2 ms).
     pub poll: Duration,
@@ -112,7 +113,7 @@ pub struct LoggerConfig {
 
 impl LoggerConfig {
     /// Default capacity.
-    pub const DEFAULT_CAPACITY: usize = 65_536;
+    pub const DEFAULT_CAPACITY: usize = 16_384;
 
     /// Log `signals` (plus the frames), with no output file yet.
     #[must_use]
