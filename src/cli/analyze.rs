@@ -39,7 +39,7 @@ pub struct AnalyzeArgs {
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Built-in preset name (default `start`).
+    /// Built-in preset name (default `chugh2018`).
     #[arg(long)]
     preset: Option<String>,
     /// Print JSON instead of the tables.
@@ -97,7 +97,7 @@ fn write(path: &Path, s: &str) -> Result<(), Error> {
 }
 
 /// `(controller, arm, domain, delay, hz)`.
-type Bw = (Controller, Arm, Domain, u32, Option<f64>);
+pub(crate) type Bw = (Controller, Arm, Domain, u32, Option<f64>);
 
 const SETTINGS: [(Domain, u32); 3] = [
     (Domain::Continuous, 0),
@@ -105,7 +105,7 @@ const SETTINGS: [(Domain, u32); 3] = [
     (Domain::Discrete, 1),
 ];
 
-fn bandwidths(p: &Params) -> Result<Vec<Bw>, Error> {
+pub(crate) fn bandwidths(p: &Params) -> Result<Vec<Bw>, Error> {
     let mut v = Vec::new();
     for c in [Controller::Torque, Controller::Position] {
         for arm in Arm::ALL {
@@ -134,7 +134,7 @@ fn setting(dom: Domain, d: u32) -> String {
     }
 }
 
-fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
+pub(crate) fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -231,7 +231,7 @@ fn list(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
+pub(crate) fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
     let (pl, ar, r, g) = (&p.plant, &p.arm, &p.reference, &p.gains);
     let mut s = String::from("{\n");
     let _ = writeln!(
@@ -345,7 +345,7 @@ fn markdown(
     }
     let _ = writeln!(
         s,
-        "\nR2 is judged as: the first frequency where |H − 1| > 0.1 lies in 1.5–3 Hz. R2 was not in the calibration objective. R8 and R9 (simulation, identification) are not analysis targets.\n"
+        "\nR2 is judged on the magnitude of (10), as Fig. 6(c) plots it: the first frequency where |H| leaves 0 ± 1 dB lies in 2–3 Hz; R2 was not in the calibration objective. R8 is judged on the magnitude of ω_mot/M_tb against s·G_ref over the driver's excitation range 2–5 Hz (continuous design; `sbw demo` shows the same ordering in simulation); its phase and the 5–10 Hz band are listed but not judged. R9 (identification) is checked by `sbw identify`, not here.\n"
     );
     let _ = writeln!(s, "## Parameters\n");
     let (pl, ar, r, g) = (&p.plant, &p.arm, &p.reference, &p.gains);

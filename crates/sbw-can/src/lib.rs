@@ -15,6 +15,9 @@
 //! | `logger` | the logging thread: raw frames and signals into MCAP and candump | yes |
 //! | `candump` | `candump -L` text logs: writer and line-numbered parser | yes |
 //! | `runtime` | the 1 kHz absolute-deadline loop, jitter histogram, real-time setup | yes |
+//! | `driver` | the `MotorDriver` trait; SENSO-Wheel and ODrive drivers (bring-up, enable, torque, feedback, status) | yes |
+//! | `supervisor` | timeouts, E2E, plausibility, drive errors → latched fault, torque ramp, disable | yes |
+//! | `hil` | virtual SENSO-Wheel / ODrive / torque-sensor nodes simulating the rig; the host's per-period `Session` | yes |
 //!
 //! The codecs and E2E allocate nothing and build without std
 //! (`--no-default-features`, e.g. for `thumbv7em-none-eabihf`), so the same
@@ -52,6 +55,10 @@ pub mod candump;
 #[cfg(feature = "std")]
 pub mod clock;
 #[cfg(feature = "std")]
+pub mod driver;
+#[cfg(feature = "std")]
+pub mod hil;
+#[cfg(feature = "std")]
 pub mod log;
 #[cfg(feature = "std")]
 pub mod logger;
@@ -59,6 +66,8 @@ pub mod logger;
 pub mod ring;
 #[cfg(feature = "std")]
 pub mod runtime;
+#[cfg(feature = "std")]
+pub mod supervisor;
 
 pub use codec::{DecodeError, EncodeError};
 pub use frame::CanFrame;

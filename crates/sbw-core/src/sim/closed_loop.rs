@@ -208,6 +208,12 @@ pub struct ClosedLoop<T: Real> {
     ts: f64,
     k: u64,
     pending: f64,
+    muted: bool,
+    /// A one-period replacement of the sensor reading (fault injection).
+    forced: Option<(f64, f64)>,
+    seed: u64,
+    driver_dt: f64,
+    params: Params,
 }
 
 impl<T: Real> ClosedLoop<T> {
@@ -250,6 +256,11 @@ impl<T: Real> ClosedLoop<T> {
             ts: p.ts,
             k: 0,
             pending: 0.0,
+            muted: false,
+            forced: None,
+            seed,
+            driver_dt,
+            params: *p,
         })
     }
 
@@ -259,6 +270,59 @@ impl<T: Real> ClosedLoop<T> {
             Law::Haptic(h) => Some(h),
             _ => None,
         }
+    }
+
+    /// Silence the driver from the next period on: the excitation reads 0
+    /// (the driver's intent returns to centre and stays there, or the
+    /// external torque stops), so a run can end with a quiet tail in which
+    /// a stable loop comes to rest. Its random stream is left untouched.
+    pub fn mute_driver(&mut self) {
+        self.muted = true;
+    }
+
+    /// Change the manoeuvre from the next period on (a scripted sequence
+    /// such as hold, shove, hold): a new driver for `excitation` with the
+    /// run's seed, its time still the simulation time. Un-mutes the driver.
+    pub fn set_excitation(&mut self, excitation: Excitation) -> Result<(), SimError> {
+        self.driver = Driver::new(excitation, self.seed, self.driver_dt)?;
+        self.muted = false;
+        Ok(())
+    }
+
+    /// A hands-on/off transition from the next period on: the plant
+    /// switches to `config` (re-discretised; `Law::Motor` keeps the wheel
+    /// side undriven) and keeps its state `[θ_s, ω_s, θ_mot, ω_mot]` — the
+    /// hand grabs the wheel at its present angle and rate, or lets go. The
+    /// driver is unchanged, and its value is read in the new
+    /// configuration's units (`θ_s,req` \[rad\] hands on with impedance, a
+    /// torque \[Nm\] otherwise), so a transition is usually paired with
+    /// [`ClosedLoop::set_excitation`] or [`ClosedLoop::mute_driver`].
+    pub fn set_config(&mut self, config: Config) -> Result<(), SimError> {
+        let x = self.world.x();
+        let mut world = World::new(&self.params, config, self.world.substeps())?;
+        world.set_x(x);
+        self.world = world;
+        self.config = config;
+        Ok(())
+    }
+
+    /// The configuration the plant is in.
+    #[must_use]
+    pub fn config(&self) -> Config {
+        self.config
+    }
+
+    /// The true plant signals now (before the next period).
+    #[must_use]
+    pub fn plant_state(&self) -> PlantState {
+        self.world.state()
+    }
+
+    /// Replace the next period's sensor reading `(θ_mot, M_tb)` (SI units)
+    /// by the given values — NaN, out of range, a jump — to inject a
+    /// measurement fault; the plant is unaffected. Applies once.
+    pub fn force_measurement(&mut self, theta_mot: f64, m_tb: f64) {
+        self.forced = Some((theta_mot, m_tb));
     }
 
     /// Switch the active haptic controller bumplessly at the current
@@ -277,7 +341,9 @@ impl<T: Real> ClosedLoop<T> {
         let t = self.k as f64 * self.ts;
         self.k += 1;
         let s = self.world.state();
-        let (theta_meas, m_tb_meas) = self.sensors.measure(s.theta_mot, s.m_tb);
+        // Measured even when forced, so the sensor-noise stream stays aligned.
+        let measured = self.sensors.measure(s.theta_mot, s.m_tb);
+        let (theta_meas, m_tb_meas) = self.forced.take().unwrap_or(measured);
 
         let mut out = Sample {
             t,
@@ -288,7 +354,11 @@ impl<T: Real> ClosedLoop<T> {
         };
         let mut motor_excitation = 0.0;
         if let Law::Motor = self.law {
-            motor_excitation = self.driver.sample(t).0;
+            motor_excitation = if self.muted {
+                0.0
+            } else {
+                self.driver.sample(t).0
+            };
             out.excitation = motor_excitation;
         }
         let command = match &mut self.law {
@@ -324,7 +394,7 @@ impl<T: Real> ClosedLoop<T> {
 
         let dt = self.ts / f64::from(self.world.substeps());
         let config = self.config;
-        let wheel_driven = !matches!(self.law, Law::Motor);
+        let wheel_driven = !matches!(self.law, Law::Motor) && !self.muted;
         let driver = &mut self.driver;
         let mut first = WheelInput::default();
         let m_arm = self.world.step(applied, |i| {
@@ -370,6 +440,31 @@ mod tests {
         amplitude: 0.05,
         hz: 2.0,
     };
+
+    #[test]
+    fn a_hands_off_transition_keeps_the_state_and_frees_the_wheel() {
+        let p = Params::start();
+        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::OpenLoop).unwrap();
+        let mut sim = lp(Law::Haptic(h), Config::Impedance, SINE, Options::default());
+        for _ in 0..700 {
+            sim.step();
+        }
+        let before = sim.plant_state();
+        assert!(before.omega_s.abs() > 1e-3, "the wheel must be moving");
+        sim.set_config(Config::HandsOff).unwrap();
+        sim.mute_driver();
+        assert_eq!(sim.config(), Config::HandsOff);
+        assert_eq!(sim.plant_state(), before);
+        // Hands off, the arm's stiffness no longer acts: the wheel keeps
+        // turning the way it went for the next period.
+        let s = sim.step();
+        assert_eq!(s.m_arm, 0.0);
+        assert!((sim.plant_state().theta_s - before.theta_s) * before.omega_s > 0.0);
+        // And back: the impedance plant continues from the hands-off state.
+        let mid = sim.plant_state();
+        sim.set_config(Config::Impedance).unwrap();
+        assert_eq!(sim.plant_state(), mid);
+    }
 
     #[test]
     fn channel_table_counts_every_signal() {
