@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod demo;
 pub mod identify;
 pub mod params;
+pub mod replay;
 pub mod simulate;
 
 use sbw::core::params::Params;

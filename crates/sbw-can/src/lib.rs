@@ -11,6 +11,10 @@
 //! | `bus` | the `CanBus` trait, SocketCAN, a deterministic virtual bus with faults | yes |
 //! | `clock` | monotonic and simulated time for the bus and the runtime | yes |
 //! | `log` | MCAP and CSV signal logs | yes |
+//! | `ring` | the preallocated SPSC ring buffer between the loop and the logger | yes |
+//! | `logger` | the logging thread: raw frames and signals into MCAP and candump | yes |
+//! | `candump` | `candump -L` text logs: writer and line-numbered parser | yes |
+//! | `runtime` | the 1 kHz absolute-deadline loop, jitter histogram, real-time setup | yes |
 //! | `driver` | the `MotorDriver` trait; SENSO-Wheel and ODrive drivers (bring-up, enable, torque, feedback, status) | yes |
 //! | `supervisor` | timeouts, E2E, plausibility, drive errors → latched fault, torque ramp, disable | yes |
 //! | `hil` | virtual SENSO-Wheel / ODrive / torque-sensor nodes simulating the rig; the host's per-period `Session` | yes |
@@ -47,6 +51,8 @@ pub mod frame;
 #[cfg(feature = "std")]
 pub mod bus;
 #[cfg(feature = "std")]
+pub mod candump;
+#[cfg(feature = "std")]
 pub mod clock;
 #[cfg(feature = "std")]
 pub mod driver;
@@ -54,6 +60,12 @@ pub mod driver;
 pub mod hil;
 #[cfg(feature = "std")]
 pub mod log;
+#[cfg(feature = "std")]
+pub mod logger;
+#[cfg(feature = "std")]
+pub mod ring;
+#[cfg(feature = "std")]
+pub mod runtime;
 #[cfg(feature = "std")]
 pub mod supervisor;
 
