@@ -34,6 +34,10 @@ enum Command {
     Params(cli::params::ParamsCommand),
     /// Decode a candump -L log with the CAN codecs: summary, optional CSV.
     Replay(cli::replay::ReplayArgs),
+    /// Drive the feedback motor over CAN at 1 kHz (virtual bus or SocketCAN).
+    Run(cli::run::RunArgs),
+    /// The simulated rig (plant, drive, torque sensor) on a SocketCAN bus.
+    VirtualWheel(cli::run::VirtualWheelArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +48,8 @@ fn main() -> ExitCode {
         Command::Identify(a) => cli::identify::run(&a),
         Command::Params(c) => cli::params::run(&c),
         Command::Replay(a) => cli::replay::run(&a),
+        Command::Run(a) => cli::run::run(&a),
+        Command::VirtualWheel(a) => cli::run::virtual_wheel(&a),
         Command::Simulate(a) => cli::simulate::run(&a),
     };
     match result {

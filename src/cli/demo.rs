@@ -5,17 +5,25 @@
 //! The manoeuvre: hands on with the arm impedance (4), the driver's
 //! intended angle a 40-tone multisine 0.2–10 Hz (0.05 rad RMS, seeded),
 //! 60 s at 1 kHz, 10 ZOH sub-steps per period, the rig's sensor
-//! quantisation. Each run is logged to `DIR/demo-<controller>.mcap`.
+//! quantisation. Each controller runs through the CAN protocol: the
+//! SENSO-Wheel driver, the E2E-protected torque sensor and the supervisor
+//! on the in-process virtual bus against the virtual SENSO-Wheel (the
+//! drive takes each command one sub-step, 0.1 ms, after it was sent; see
+//! `sbw_can::hil`). `--direct` runs the direct simulation instead
+//! (`sbw_core::sim::ClosedLoop`, no bus). Each run is logged to
+//! `DIR/demo-<controller>.mcap`.
 
 use std::path::PathBuf;
 
 use clap::Args;
 use sbw::core::sim;
 
+use super::run::{hil_session, hil_trace, MotorArg, RIG_EXCITATION};
 use super::simulate::{
     build, run_loop, write_log, ConfigArg, ControllerArg, ExcitationArg, SimulateArgs,
 };
 use super::{load_params, Error};
+use sbw::core::control::Kind;
 
 /// `sbw demo [--params FILE | --preset NAME] [--duration S] [--out-dir DIR]`
 #[derive(Args)]
@@ -35,6 +43,9 @@ pub struct DemoArgs {
     /// Do not write logs.
     #[arg(long)]
     no_logs: bool,
+    /// Simulate directly (no CAN bus, no drive protocol).
+    #[arg(long)]
+    direct: bool,
 }
 
 fn fmt_dev(b: &sim::BandDeviation) -> String {
@@ -125,8 +136,13 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
         })?;
     }
     println!(
-        "sbw demo — {} s per controller, hands on (arm impedance), multisine 0.2–10 Hz, {}",
+        "sbw demo — {} s per controller, hands on (arm impedance), multisine 0.2–10 Hz, {}, {}",
         args.duration,
+        if args.direct {
+            "direct simulation"
+        } else {
+            "over the virtual CAN bus (SENSO-Wheel protocol, E2E torque sensor)"
+        },
         args.params
             .as_ref()
             .map(|f| f.display().to_string())
@@ -165,9 +181,27 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
             k_ref: 0.0,
             out: None,
         };
-        let mut loop_ = build(&a, &p)?;
         let periods = (args.duration / p.ts).round() as usize;
-        let trace = run_loop(&mut loop_, periods, controller_name(controller));
+        let trace = if args.direct {
+            let mut loop_ = build(&a, &p)?;
+            run_loop(&mut loop_, periods, controller_name(controller))
+        } else {
+            let kind = match controller {
+                ControllerArg::Open => Kind::OpenLoop,
+                ControllerArg::Torque => Kind::Torque,
+                _ => Kind::Position,
+            };
+            let (mut s, clock) = hil_session(&p, kind, MotorArg::Sensowheel, 1, RIG_EXCITATION, 1)?;
+            let (trace, fault) = hil_trace(&mut s, &clock, periods);
+            if let Some(f) = fault {
+                eprintln!(
+                    "{}: the supervisor latched a fault: {f}",
+                    controller_name(controller)
+                );
+            }
+            s.stop()?;
+            trace
+        };
         let m = sim::metrics(&trace, &p)?;
         if !args.no_logs {
             let path = args
@@ -177,6 +211,15 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
                 ("controller", controller_name(controller).to_string()),
                 ("config", "impedance".to_string()),
                 ("excitation", "multisine 0.2-10 Hz".to_string()),
+                (
+                    "bus",
+                    if args.direct {
+                        "none (direct simulation)"
+                    } else {
+                        "virtual, SENSO-Wheel"
+                    }
+                    .to_string(),
+                ),
                 ("seed", "1".to_string()),
                 ("params_toml", p.to_toml()),
                 ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),

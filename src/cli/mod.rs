@@ -5,6 +5,7 @@ pub mod demo;
 pub mod identify;
 pub mod params;
 pub mod replay;
+pub mod run;
 pub mod simulate;
 
 use sbw::core::params::Params;

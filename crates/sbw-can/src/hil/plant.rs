@@ -25,6 +25,7 @@ pub struct PlantSim {
     ts: f64,
     k: u64,
     m_arm: f64,
+    excitation: (f64, f64),
 }
 
 impl PlantSim {
@@ -59,6 +60,7 @@ impl PlantSim {
             ts: p.ts,
             k: 0,
             m_arm: 0.0,
+            excitation: (0.0, 0.0),
         })
     }
 
@@ -136,8 +138,12 @@ impl PlantSim {
         let dt = self.ts / f64::from(self.world.substeps());
         let config = self.config;
         let driver = &mut self.driver;
+        let mut at_start = (0.0, 0.0);
         self.m_arm = self.world.step_split(first, applied, k, |i| {
             let (v, r) = driver.sample(t + f64::from(i) * dt);
+            if i == 0 {
+                at_start = (v, r);
+            }
             match config {
                 Config::Impedance => WheelInput {
                     primary: v,
@@ -149,6 +155,14 @@ impl PlantSim {
                 },
             }
         });
+        self.excitation = at_start;
         applied
+    }
+
+    /// The driver's excitation at the start of the last period stepped:
+    /// `(θ_s,req, ω_s,req)` with the arm impedance, `(torque, 0)` otherwise.
+    #[must_use]
+    pub fn excitation(&self) -> (f64, f64) {
+        self.excitation
     }
 }

@@ -1,0 +1,558 @@
+//! `sbw run`: a haptic controller driving a feedback motor over CAN at
+//! 1 kHz — on the in-process virtual bus against the simulated rig (a
+//! virtual SENSO-Wheel or ODrive with the plant, the driver and an
+//! E2E-protected torque sensor), or on a SocketCAN interface against a real
+//! drive or `sbw virtual-wheel` in a second process.
+//!
+//! One period is [`Session::tick`]: the drive's feedback and the torque
+//! sensor's frame in, the supervisor's checks, the controller, the
+//! command out. With `--realtime` (always on SocketCAN) the periods run at
+//! absolute 1 ms deadlines on the monotonic clock, with best-effort
+//! SCHED_FIFO and locked memory, and the run ends with the jitter figures;
+//! without it the virtual bus runs in simulated time, as fast as it can.
+//! Logs (`--out`) go through a preallocated ring to a logging thread, so
+//! the loop never waits on the disk.
+
+use std::io::IsTerminal;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+use sbw::can::bus::{CanBus, SocketCanBus, VirtualBus};
+use sbw::can::clock::{Clock, RtClock, SimClock};
+use sbw::can::codec::odrive::NodeId;
+use sbw::can::codec::torque_sensor::TorqueSensorConfig;
+use sbw::can::driver::{MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig};
+use sbw::can::hil::{
+    HilBus, PlantSim, PlantStart, Rig, RigSample, Session, TickReport, VirtualDrive, VirtualODrive,
+    VirtualODriveConfig, VirtualSensoWheel, VirtualTorqueSensor,
+};
+use sbw::can::log::Channel;
+use sbw::can::logger::{Logger, LoggerConfig};
+use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
+use sbw::can::supervisor::{SafeState, SupervisorConfig};
+use sbw::core::control::{Controller, Haptic, Kind, Limits};
+use sbw::core::driver::Excitation;
+use sbw::core::params::Params;
+use sbw::core::plant::Config;
+use sbw::core::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
+
+use super::{load_params, Error};
+
+/// Which drive protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MotorArg {
+    /// SENSO-Wheel normal mode (0x200/0x201/0x210/0x211).
+    Sensowheel,
+    /// ODrive CANSimple.
+    Odrive,
+}
+
+/// Which haptic controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RunController {
+    /// Open loop (9).
+    Open,
+    /// Torque control (13).
+    Torque,
+    /// Position control (25), (29).
+    Position,
+}
+
+impl RunController {
+    fn kind(self) -> Kind {
+        match self {
+            RunController::Open => Kind::OpenLoop,
+            RunController::Torque => Kind::Torque,
+            RunController::Position => Kind::Position,
+        }
+    }
+}
+
+/// `sbw run --bus virtual|socketcan:IFACE --motor sensowheel|odrive …`
+#[derive(Args)]
+pub struct RunArgs {
+    /// `virtual` (in-process bus with the simulated rig) or
+    /// `socketcan:IFACE` (e.g. `socketcan:can0`, `socketcan:vcan0`).
+    #[arg(long, default_value = "virtual")]
+    bus: String,
+    /// The drive's protocol.
+    #[arg(long, value_enum, default_value_t = MotorArg::Sensowheel)]
+    motor: MotorArg,
+    /// ODrive node id (0..=63).
+    #[arg(long, default_value_t = 1)]
+    node_id: u8,
+    /// The haptic controller.
+    #[arg(long, value_enum, default_value_t = RunController::Torque)]
+    controller: RunController,
+    /// Pace the loop at 1 ms absolute deadlines on the monotonic clock
+    /// (always on for SocketCAN).
+    #[arg(long)]
+    realtime: bool,
+    /// Run time [s].
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    duration: f64,
+    /// Log file (`.mcap`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Parameter file (TOML).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Built-in preset (default `chugh2018`).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Seed of the virtual rig's driver and sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// The bus a run uses.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BusSpec {
+    /// The in-process virtual bus with the simulated rig.
+    Virtual,
+    /// A SocketCAN interface.
+    SocketCan(String),
+}
+
+/// Parse `virtual` or `socketcan:IFACE`.
+pub fn parse_bus(s: &str) -> Result<BusSpec, Error> {
+    if s == "virtual" {
+        return Ok(BusSpec::Virtual);
+    }
+    match s.strip_prefix("socketcan:") {
+        Some(iface) if !iface.is_empty() && iface.len() < 16 => {
+            Ok(BusSpec::SocketCan(iface.to_string()))
+        }
+        Some(_) => Err(format!(
+            "--bus `{s}`: the interface name must be 1–15 characters (e.g. socketcan:can0)"
+        )
+        .into()),
+        None => Err(format!("--bus `{s}`: expected `virtual` or `socketcan:IFACE`").into()),
+    }
+}
+
+/// The virtual rig's driver manoeuvre: the demo's (hands on with the arm
+/// impedance, a 40-tone multisine 0.2–10 Hz, 0.05 rad RMS).
+pub const RIG_EXCITATION: Excitation = Excitation::Multisine {
+    rms: 0.05,
+    f0: 0.2,
+    f1: 10.0,
+    tones: 40,
+};
+
+fn node(id: u8) -> Result<NodeId, Error> {
+    NodeId::new(id).ok_or_else(|| format!("--node-id {id}: must be 0..=63").into())
+}
+
+/// The host's driver for `motor`.
+pub fn host_driver(motor: MotorArg, node_id: u8) -> Result<Box<dyn MotorDriver>, Error> {
+    Ok(match motor {
+        MotorArg::Sensowheel => Box::new(SensoWheel::new(SensoWheelConfig::default())),
+        MotorArg::Odrive => Box::new(ODrive::new(ODriveConfig::new(node(node_id)?))),
+    })
+}
+
+/// The simulated drive for `motor`.
+pub fn virtual_drive(motor: MotorArg, node_id: u8) -> Result<VirtualDrive, Error> {
+    Ok(match motor {
+        MotorArg::Sensowheel => {
+            VirtualDrive::SensoWheel(VirtualSensoWheel::new(Default::default()))
+        }
+        MotorArg::Odrive => {
+            VirtualDrive::ODrive(VirtualODrive::new(VirtualODriveConfig::new(node(node_id)?)))
+        }
+    })
+}
+
+/// A session on the virtual bus against the simulated rig, brought up and
+/// enabled (in simulated time).
+pub type HilSession = Session<HilBus, Box<dyn MotorDriver>, Haptic<f64>>;
+
+/// Build, bring up and enable a session of `kind` over the virtual bus.
+pub fn hil_session(
+    p: &Params,
+    kind: Kind,
+    motor: MotorArg,
+    node_id: u8,
+    excitation: Excitation,
+    seed: u64,
+) -> Result<(HilSession, SimClock), Error> {
+    let clock = SimClock::new();
+    let bus = VirtualBus::new(clock.clone(), seed);
+    let plant = PlantSim::new(p, Config::Impedance, excitation, seed, &Options::default())?;
+    let sensor = TorqueSensorConfig::DEFAULT;
+    let hil = HilBus::new(
+        &bus,
+        plant,
+        virtual_drive(motor, node_id)?,
+        Some(sensor),
+        PlantStart::OnEnable,
+    )?;
+    let h = Haptic::<f64>::try_new(p, &Limits::default(), kind)?;
+    let mut s = Session::new(
+        hil,
+        host_driver(motor, node_id)?,
+        h,
+        SupervisorConfig::default(),
+        Some(sensor),
+    )?;
+    s.start(&clock)?;
+    Ok((s, clock))
+}
+
+/// One period as a [`Sample`] (the simulator's log layout): what the host
+/// measured and commanded, the controller's internals and, where the rig
+/// is simulated, the true plant.
+pub fn sample(
+    t: f64,
+    r: &TickReport,
+    c: &Haptic<f64>,
+    rig: Option<&RigSample>,
+    m_arm: f64,
+    excitation: (f64, f64),
+) -> Sample {
+    let (theta_mot, m_tb) = r.measurement.unwrap_or((f64::NAN, f64::NAN));
+    let sig = c.signals();
+    let plant = match rig {
+        Some(rig) => rig.plant,
+        None => {
+            let fb = r.feedback;
+            PlantState {
+                theta_s: f64::NAN,
+                omega_s: f64::NAN,
+                theta_mot: fb.map_or(f64::NAN, |f| f.theta_mot),
+                omega_mot: fb.map_or(f64::NAN, |f| f.omega_mot),
+                m_tb,
+            }
+        }
+    };
+    Sample {
+        t,
+        theta_mot,
+        m_tb,
+        m_mot: r.controller,
+        m_mot_applied: rig.map_or(r.sent.unwrap_or(0.0), |g| g.m_mot_applied),
+        reference: sig.reference,
+        error: sig.error,
+        integrator: sig.integrator,
+        saturated: f64::from(u8::from(sig.saturated)),
+        fault: f64::from(u8::from(r.fault.is_some() || r.state != SafeState::Running)),
+        excitation: excitation.0,
+        excitation_rate: excitation.1,
+        m_arm,
+        plant,
+    }
+}
+
+/// `periods` periods of a virtual-bus session in simulated time, recorded;
+/// the first fault (if any) stops nothing but is returned.
+pub fn hil_trace(
+    s: &mut HilSession,
+    clock: &SimClock,
+    periods: usize,
+) -> (sim::Trace, Option<String>) {
+    let mut trace = sim::Trace::with_capacity(periods);
+    let mut fault = None;
+    let t0 = s.bus().rig().next_tick();
+    for _ in 0..periods {
+        let at = s.bus().rig().next_tick();
+        clock.advance_to(at);
+        let r = s.tick(clock.now());
+        if fault.is_none() {
+            if let Some(f) = &r.fault {
+                fault = Some(f.to_string());
+            }
+        }
+        let rig = s.bus().rig().last();
+        let (m_arm, ex) = (
+            s.bus().rig().plant().m_arm(),
+            s.bus().rig().plant().excitation(),
+        );
+        let smp = sample(
+            (at - t0).as_secs_f64(),
+            &r,
+            s.controller(),
+            Some(&rig),
+            m_arm,
+            ex,
+        );
+        trace.push(&smp);
+    }
+    (trace, fault)
+}
+
+fn channels() -> Vec<Channel> {
+    CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect()
+}
+
+/// Push one sample to the logger, topic by topic (allocation-free).
+fn log_sample(tx: &mut sbw::can::logger::LogSender, at: Duration, s: &Sample) {
+    let v: [f64; N_SIGNALS] = s.values();
+    let mut col = 0;
+    for (ci, (_, fields)) in CHANNELS.iter().enumerate() {
+        tx.signal(at, ci, &v[col..col + fields.len()]);
+        col += fields.len();
+    }
+}
+
+fn logger(
+    out: Option<&Path>,
+    meta: &[(&str, String)],
+) -> Result<Option<(sbw::can::logger::LogSender, Logger)>, Error> {
+    let Some(path) = out else {
+        return Ok(None);
+    };
+    if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
+        return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+    }
+    let chans = channels();
+    let mut cfg = LoggerConfig::new(&chans).mcap(path);
+    for (k, v) in meta {
+        cfg = cfg.metadata(k, v.clone());
+    }
+    let (tx, lg) = Logger::spawn(cfg)?;
+    Ok(Some((tx, lg)))
+}
+
+/// Run `sbw run`.
+pub fn run(args: &RunArgs) -> Result<(), Error> {
+    if !(args.duration > 0.0 && args.duration <= 86_400.0) {
+        return Err(format!("--duration must be in (0, 86400] s, got {}", args.duration).into());
+    }
+    let bus = parse_bus(&args.bus)?;
+    let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
+    let kind = args.controller.kind();
+    let periods = (args.duration / p.ts).round() as u64;
+    let meta = [
+        ("controller", kind.to_string()),
+        ("bus", args.bus.clone()),
+        ("motor", format!("{:?}", args.motor).to_lowercase()),
+        ("config", "impedance".to_string()),
+        ("params_toml", p.to_toml()),
+        ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
+    ];
+    let mut log = logger(args.out.as_deref(), &meta)?;
+    let mut faults = 0u64;
+    let mut first_fault: Option<String> = None;
+    let mut ticks = 0u64;
+    let mut peak = 0.0f64;
+    match bus {
+        BusSpec::Virtual => {
+            let (mut s, clock) = hil_session(
+                &p,
+                kind,
+                args.motor,
+                args.node_id,
+                RIG_EXCITATION,
+                args.seed,
+            )?;
+            let t0 = s.bus().rig().next_tick();
+            {
+                let mut body = |_k: u64| {
+                    let at = s.bus().rig().next_tick();
+                    clock.advance_to(at);
+                    let r = s.tick(clock.now());
+                    let rig = s.bus().rig().last();
+                    let (m_arm, ex) = (
+                        s.bus().rig().plant().m_arm(),
+                        s.bus().rig().plant().excitation(),
+                    );
+                    let smp = sample(
+                        (at - t0).as_secs_f64(),
+                        &r,
+                        s.controller(),
+                        Some(&rig),
+                        m_arm,
+                        ex,
+                    );
+                    if let Some((tx, _)) = log.as_mut() {
+                        log_sample(tx, at - t0, &smp);
+                    }
+                    ticks += 1;
+                    peak = peak.max(smp.m_mot.abs());
+                    if r.fault.is_some() {
+                        faults += 1;
+                        if first_fault.is_none() {
+                            first_fault = r.fault.map(|f| f.to_string());
+                        }
+                    }
+                };
+                if args.realtime {
+                    let summary = paced(periods, |k| body(k))?;
+                    println!("{summary}");
+                } else {
+                    let show = periods > 100_000 && std::io::stderr().is_terminal();
+                    for k in 0..periods {
+                        body(k);
+                        if show && k % 20_000 == 0 {
+                            eprint!("\r{} %", 100 * k / periods);
+                        }
+                    }
+                    if show {
+                        eprintln!("\r100 %");
+                    }
+                }
+            }
+            println!(
+                "virtual bus, {:?} drive, {kind}: {ticks} periods in simulated time{}",
+                args.motor,
+                if args.realtime {
+                    " (paced at 1 kHz)"
+                } else {
+                    ""
+                }
+            );
+            s.stop()?;
+        }
+        BusSpec::SocketCan(iface) => {
+            let mut bus = SocketCanBus::open(&iface)
+                .map_err(|e| format!("socketcan:{iface}: cannot open: {e}"))?;
+            let _ = bus.set_filters(&[]);
+            let clock = RtClock::new();
+            let h = Haptic::<f64>::try_new(&p, &Limits::default(), kind)?;
+            let sensor = TorqueSensorConfig::DEFAULT;
+            let mut s = Session::new(
+                bus,
+                host_driver(args.motor, args.node_id)?,
+                h,
+                SupervisorConfig::default(),
+                Some(sensor),
+            )?;
+            s.start(&clock)?;
+            let t0 = clock.now();
+            let summary = paced(periods, |_| {
+                let now = clock.now();
+                let r = s.tick(now);
+                let smp = sample(
+                    (now - t0).as_secs_f64(),
+                    &r,
+                    s.controller(),
+                    None,
+                    f64::NAN,
+                    (f64::NAN, f64::NAN),
+                );
+                if let Some((tx, _)) = log.as_mut() {
+                    log_sample(tx, now - t0, &smp);
+                }
+                ticks += 1;
+                peak = peak.max(smp.m_mot.abs());
+                if r.fault.is_some() {
+                    faults += 1;
+                    if first_fault.is_none() {
+                        first_fault = r.fault.map(|f| f.to_string());
+                    }
+                }
+            })?;
+            println!("{summary}");
+            s.stop()?;
+        }
+    }
+    println!(
+        "{ticks} periods, peak |M_mot| {peak:.3} Nm, {faults} periods with a latched fault{}",
+        first_fault
+            .map(|f| format!(" (first: {f})"))
+            .unwrap_or_default()
+    );
+    if let Some((tx, lg)) = log {
+        drop(tx);
+        let stats = lg.finish()?;
+        println!(
+            "log: {} ({stats:?})",
+            args.out
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default()
+        );
+    }
+    Ok(())
+}
+
+/// `periods` calls of `body` at absolute 1 ms deadlines on the monotonic
+/// clock, best-effort real time; returns the run summary (jitter).
+fn paced(periods: u64, mut body: impl FnMut(u64)) -> Result<sbw::can::runtime::Summary, Error> {
+    let cfg = RuntimeConfig::new(Duration::from_millis(1))
+        .with_deadlines(periods)
+        .with_realtime(RtRequest::best_effort());
+    let mut rt = Runtime::new(cfg, RtClock::new())?;
+    let summary = rt.run(|tick| {
+        body(tick.index);
+        ControlFlow::Continue(())
+    });
+    for w in summary.warnings() {
+        eprintln!("warning: {w}");
+    }
+    Ok(summary)
+}
+
+/// `sbw virtual-wheel --bus socketcan:IFACE`: the simulated rig (plant,
+/// driver, drive protocol, torque sensor) as a second process on a real
+/// or virtual CAN interface, at 1 ms deadlines, for `sbw run` to drive.
+#[derive(Args)]
+pub struct VirtualWheelArgs {
+    /// `socketcan:IFACE`.
+    #[arg(long)]
+    bus: String,
+    /// The drive protocol to answer.
+    #[arg(long, value_enum, default_value_t = MotorArg::Sensowheel)]
+    motor: MotorArg,
+    /// ODrive node id (0..=63).
+    #[arg(long, default_value_t = 1)]
+    node_id: u8,
+    /// Run time [s].
+    #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
+    duration: f64,
+    /// Parameter file (TOML).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Built-in preset (default `chugh2018`).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Seed of the driver and sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Run `sbw virtual-wheel`.
+pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
+    if !(args.duration > 0.0 && args.duration <= 86_400.0) {
+        return Err(format!("--duration must be in (0, 86400] s, got {}", args.duration).into());
+    }
+    let BusSpec::SocketCan(iface) = parse_bus(&args.bus)? else {
+        return Err("--bus: `sbw virtual-wheel` runs on socketcan:IFACE (the virtual bus is in-process: use `sbw run --bus virtual`)".into());
+    };
+    let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
+    let open = |what: &str| {
+        SocketCanBus::open(&iface)
+            .map_err(|e| format!("socketcan:{iface} ({what}): cannot open: {e}"))
+    };
+    let drive_bus = open("drive")?;
+    let sensor_bus = open("torque sensor")?;
+    let plant = PlantSim::new(
+        &p,
+        Config::Impedance,
+        RIG_EXCITATION,
+        args.seed,
+        &Options::default(),
+    )?;
+    let sensor = VirtualTorqueSensor::new(TorqueSensorConfig::DEFAULT)?;
+    let mut rig = Rig::new(
+        plant,
+        virtual_drive(args.motor, args.node_id)?,
+        drive_bus,
+        Some((sensor, sensor_bus)),
+        Duration::from_millis(1),
+        PlantStart::OnEnable,
+    );
+    let clock = RtClock::new();
+    let t0 = clock.now();
+    let periods = (args.duration / p.ts).round() as u64;
+    println!(
+        "virtual {:?} on socketcan:{iface} for {} s",
+        args.motor, args.duration
+    );
+    let summary = paced(periods, |_| rig.tick(clock.now() - t0))?;
+    println!("{summary}");
+    Ok(())
+}
