@@ -59,6 +59,7 @@ pub mod loops;
 pub mod lti;
 pub mod margins;
 pub mod roots;
+pub mod tune;
 
 pub use lti::Lti;
 
