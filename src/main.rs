@@ -2,7 +2,8 @@
 //!
 //! `sbw demo` runs the main job on built-in defaults; `sbw params` shows,
 //! checks and writes parameter files. Errors are printed as one
-//! `error: …` line (exit code 1); usage errors exit with code 2.
+//! `error: …` line (exit code 1); usage errors exit with code 2, and so
+//! does `sbw tune` when the request is infeasible.
 
 use std::process::ExitCode;
 
@@ -27,6 +28,9 @@ enum Command {
     Simulate(cli::simulate::SimulateArgs),
     /// Margins, bandwidths and the reproduction table; figure sweeps.
     Analyze(cli::analyze::AnalyzeArgs),
+    /// Tune the torque or position gains to a phase margin and bandwidth
+    /// (exit code 2 when infeasible).
+    Tune(cli::tune::TuneArgs),
     /// Show, check or write parameter sets.
     #[command(subcommand)]
     Params(cli::params::ParamsCommand),
@@ -39,6 +43,11 @@ fn main() -> ExitCode {
         Command::Demo(a) => cli::demo::run(&a),
         Command::Params(c) => cli::params::run(&c),
         Command::Simulate(a) => cli::simulate::run(&a),
+        Command::Tune(a) => match cli::tune::run(&a) {
+            Ok(cli::tune::Status::Tuned) => Ok(()),
+            Ok(cli::tune::Status::Infeasible) => return ExitCode::from(2),
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

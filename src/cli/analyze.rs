@@ -118,7 +118,7 @@ fn bandwidths(p: &Params) -> Result<Vec<Bw>, Error> {
     Ok(v)
 }
 
-fn opt(v: Option<f64>, prec: usize) -> String {
+pub(super) fn opt(v: Option<f64>, prec: usize) -> String {
     match v {
         Some(x) if x.is_finite() => format!("{x:.prec$}"),
         Some(x) if x > 0.0 => "inf".into(),
@@ -127,7 +127,7 @@ fn opt(v: Option<f64>, prec: usize) -> String {
     }
 }
 
-fn setting(dom: Domain, d: u32) -> String {
+pub(super) fn setting(dom: Domain, d: u32) -> String {
     match dom {
         Domain::Continuous => "continuous".into(),
         Domain::Discrete => format!("discrete d{d}"),
@@ -140,22 +140,33 @@ fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
         s,
         "Loop margins (PM = min over gain crossovers; GM infinite where no phase crossover: -)"
     );
+    s.push_str(&loop_table(loops, None));
+    rest_of_text(s, bws, targets)
+}
+
+/// The margins table of `loops` (header and one row each); `arm_labels`
+/// replaces the arm column (e.g. the `J_arm` of each row).
+pub(super) fn loop_table(loops: &[LoopMargins], arm_labels: Option<&[String]>) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
         "{:<11} {:<6} {:<14} {:>8} {:>9} {:>9} {:>10} {:>7}  crossings [Hz: PM deg]",
         "loop", "arm", "setting", "PM[deg]", "GMup[dB]", "GMlo[dB]", "wc[Hz]", "stable"
     );
-    for m in loops {
+    for (i, m) in loops.iter().enumerate() {
         let cr: Vec<String> = m
             .crossings
             .iter()
             .map(|c| format!("{:.2}: {:.1}", c.hz, c.pm_deg))
             .collect();
+        let arm = arm_labels
+            .and_then(|l| l.get(i).cloned())
+            .unwrap_or_else(|| m.arm.name().to_string());
         let _ = writeln!(
             s,
             "{:<11} {:<6} {:<14} {:>8} {:>9} {:>9} {:>10} {:>7}  {}",
             m.name,
-            m.arm.name(),
+            arm,
             setting(m.domain, m.delay_samples),
             opt(m.pm_deg, 1),
             opt(m.gm_upper_db, 1),
@@ -165,6 +176,10 @@ fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
             cr.join(", ")
         );
     }
+    s
+}
+
+fn rest_of_text(mut s: String, bws: &[Bw], targets: &[Target]) -> String {
     let _ = writeln!(
         s,
         "\nController bandwidth (inner loop T = L/(1+L), -3 dB) [Hz]"
@@ -197,7 +212,7 @@ fn text(loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
     s
 }
 
-fn num(x: f64) -> String {
+pub(super) fn num(x: f64) -> String {
     if x.is_finite() {
         format!("{x:?}")
     } else {
@@ -205,11 +220,11 @@ fn num(x: f64) -> String {
     }
 }
 
-fn num_opt(x: Option<f64>) -> String {
+pub(super) fn num_opt(x: Option<f64>) -> String {
     x.map_or_else(|| "null".into(), num)
 }
 
-fn jstr(s: &str) -> String {
+pub(super) fn jstr(s: &str) -> String {
     let mut o = String::from("\"");
     for c in s.chars() {
         match c {
@@ -226,7 +241,7 @@ fn jstr(s: &str) -> String {
     o
 }
 
-fn list(v: &[f64]) -> String {
+pub(super) fn list(v: &[f64]) -> String {
     let parts: Vec<String> = v.iter().map(|x| num(*x)).collect();
     format!("[{}]", parts.join(", "))
 }
@@ -257,19 +272,7 @@ fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> St
     );
     let rows: Vec<String> = loops
         .iter()
-        .map(|m| {
-            let cr: Vec<String> = m
-                .crossings
-                .iter()
-                .map(|c| format!("{{\"hz\": {}, \"pm_deg\": {}}}", num(c.hz), num(c.pm_deg)))
-                .collect();
-            format!(
-                "    {{\"name\": {}, \"arm\": {}, \"domain\": {}, \"delay_samples\": {}, \"pm_deg\": {}, \"gm_upper_db\": {}, \"gm_lower_db\": {}, \"crossover_hz\": {}, \"stable\": {}, \"crossings\": [{}]}}",
-                jstr(m.name), jstr(m.arm.name()), jstr(m.domain.name()), m.delay_samples,
-                num_opt(m.pm_deg), num_opt(m.gm_upper_db), num_opt(m.gm_lower_db),
-                num_opt(m.crossover_hz), m.stable, cr.join(", ")
-            )
-        })
+        .map(|m| format!("    {}", loop_json(m)))
         .collect();
     let _ = writeln!(s, "  \"loops\": [\n{}\n  ],", rows.join(",\n"));
     let rows: Vec<String> = bws
@@ -300,6 +303,21 @@ fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> St
     let _ = writeln!(s, "  \"targets\": [\n{}\n  ]", rows.join(",\n"));
     s.push('}');
     s
+}
+
+/// One loop as the issue 4 §5 schema's `loops` entry.
+pub(super) fn loop_json(m: &LoopMargins) -> String {
+    let cr: Vec<String> = m
+        .crossings
+        .iter()
+        .map(|c| format!("{{\"hz\": {}, \"pm_deg\": {}}}", num(c.hz), num(c.pm_deg)))
+        .collect();
+    format!(
+        "{{\"name\": {}, \"arm\": {}, \"domain\": {}, \"delay_samples\": {}, \"pm_deg\": {}, \"gm_upper_db\": {}, \"gm_lower_db\": {}, \"crossover_hz\": {}, \"stable\": {}, \"crossings\": [{}]}}",
+        jstr(m.name), jstr(m.arm.name()), jstr(m.domain.name()), m.delay_samples,
+        num_opt(m.pm_deg), num_opt(m.gm_upper_db), num_opt(m.gm_lower_db),
+        num_opt(m.crossover_hz), m.stable, cr.join(", ")
+    )
 }
 
 fn md_cell(s: &str) -> String {

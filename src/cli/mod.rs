@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod demo;
 pub mod params;
 pub mod simulate;
+pub mod tune;
 
 use sbw::core::params::Params;
 

@@ -24,7 +24,8 @@
 //!   and an inner gain margin of at least a given value;
 //! * the contact loop `L_d` (24) stable with PM ≥ `min_contact_pm_deg` over
 //!   the `J_arm × c_arm` grid (default `c_arm ∈ {0, 25, …, 100}` Nm/rad,
-//!   SPEC §7; continuous, as [`closedloop`] defines `L_d`);
+//!   SPEC §7; continuous, as [`closedloop`](super::closedloop) defines
+//!   `L_d`);
 //! * the analytic bounds respected ([`BoundPolicy`]): (21)
 //!   `K_i,M < (α + J_mot/J_w)² k_tb/J_mot + α b_mot/J_mot + J_mot b_s/J_w²`,
 //!   (36) `K_i,θ < K_p,θ (b_s + b_mot + K_d,θ)/(J_sys + K_d2,θ)`, (38)
@@ -39,8 +40,9 @@
 //! When no design meets all of it, the answer is
 //! [`Outcome::Infeasible`] with the reason and the closest reachable
 //! design, itself verified: the maximum- (or minimum-) bandwidth design
-//! that meets the PM when the bandwidth is out of reach, or the maximum-PM
-//! design at the requested bandwidth when the PM is. A design that misses
+//! that meets the PM when the bandwidth is out of reach, or, when no
+//! admissible design has the PM at all, the design at the requested
+//! bandwidth whose PM is nearest to it. A design that misses
 //! the target is never returned as [`Outcome::Tuned`].
 //!
 //! ## Method
@@ -98,7 +100,7 @@ use core::fmt;
 
 use super::bandwidth::{self, Controller};
 use super::bounds;
-use super::closedloop::contact_margins;
+use super::closedloop::{self, contact_margins};
 use super::loops::{self, Loop, LoopSpec, MAX_DELAY_SAMPLES};
 use super::margins::{self, LoopMargins};
 use super::{AnalysisError, Arm, Domain};
@@ -271,8 +273,15 @@ impl Request {
             None => {
                 let jm = p.arm.j_arm;
                 if jm > 0.0 {
+                    let last = J_ARM_POINTS - 1;
                     (0..J_ARM_POINTS)
-                        .map(|i| jm * i as f64 / (J_ARM_POINTS - 1) as f64)
+                        .map(|i| {
+                            if i == last {
+                                jm
+                            } else {
+                                jm * i as f64 / last as f64
+                            }
+                        })
                         .collect()
                 } else {
                     vec![0.0]
@@ -790,16 +799,19 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The outer variable's scan range.
+    /// The outer variable's scan range: the frequencies
+    /// `f ∈ [0.1 min(B*, 1 Hz), 10 max(B*, 100 Hz)]` mapped to the PI corner
+    /// `ω_i = 2πf` (torque) or to `K_p,θ = J_sys (2πf)²` (position: the
+    /// stiff-bar loop (30) has `ω_in = √(K_p/J_sys)`). Wide on purpose, so
+    /// that an unreachable request still finds the reachable designs.
     fn u_range(&self, bw_hz: f64) -> (f64, f64) {
-        let wb = 2.0 * core::f64::consts::PI * bw_hz;
+        let tau = 2.0 * core::f64::consts::PI;
+        let (f_lo, f_hi) = (0.1 * bw_hz.min(1.0), 10.0 * bw_hz.max(100.0));
         match self.req.controller {
-            // PI corner around the bandwidth.
-            Controller::Torque => (wb * 1e-2, wb * 1e2),
-            // K_p ≈ J_sys ω_B² for the stiff-bar loop (30).
+            Controller::Torque => (tau * f_lo, tau * f_hi),
             Controller::Position => {
-                let k = self.j_sys_max() * wb * wb;
-                (k * 1e-2, k * 1e2)
+                let j = self.j_sys_max();
+                (j * (tau * f_lo).powi(2), j * (tau * f_hi).powi(2))
             }
         }
     }
@@ -936,6 +948,22 @@ impl<'a> Problem<'a> {
                 }
             }
         }
+        // Contact stability (24) over J_arm × c_arm: 1 + L_d = 0 from
+        // eigenvalues (its PM is checked by the verification).
+        for c in &self.cases {
+            for &ca in &self.req.c_arm {
+                let mut r = q;
+                r.arm.j_arm = c.j_arm;
+                r.arm.c_arm = ca;
+                let ld = closedloop::contact_loop(&r, kind(self.req.controller), Arm::Rigid)?;
+                if !ld.unity_feedback()?.is_stable()? {
+                    return Ok(Err(format!(
+                        "contact loop L_d unstable at J_arm = {:.4}, c_arm = {ca}",
+                        c.j_arm
+                    )));
+                }
+            }
+        }
         Ok(Ok(()))
     }
 
@@ -990,6 +1018,7 @@ impl<'a> Problem<'a> {
         bad: &Node,
         m: Metric,
         target: f64,
+        pm_target: f64,
         bw_target: f64,
     ) -> Result<Node, TuneError> {
         let (mut g, mut b) = (good.clone(), bad.u);
@@ -998,7 +1027,7 @@ impl<'a> Problem<'a> {
             let nd = self.node(mid, m, target, bw_target)?;
             let better = match m {
                 Metric::Pm => (nd.bw - bw_target).abs() < (g.bw - bw_target).abs(),
-                Metric::Bandwidth => nd.pm > g.pm,
+                Metric::Bandwidth => (nd.pm - pm_target).abs() < (g.pm - pm_target).abs(),
             };
             if nd.ok() && better {
                 g = nd;
@@ -1060,7 +1089,7 @@ impl<'a> Problem<'a> {
                 .find(|n| !n.ok() || ((n.bw > best.bw) == too_high));
             let (refined, limit) = match nb {
                 Some(n) => (
-                    self.refine(best, n, Metric::Pm, pm, bw)?,
+                    self.refine(best, n, Metric::Pm, pm, pm, bw)?,
                     n.why_not.clone().err().unwrap_or_default(),
                 ),
                 None => (best.clone(), String::new()),
@@ -1081,8 +1110,8 @@ impl<'a> Problem<'a> {
                 reason,
             });
         }
-        // The PM is not reachable with the constraints: the maximum-PM
-        // design at the bandwidth.
+        // No admissible design has the PM: at the bandwidth, the admissible
+        // design whose PM is nearest to it.
         let first_why = nodes
             .iter()
             .find_map(|n| n.why_not.clone().err())
@@ -1092,7 +1121,7 @@ impl<'a> Problem<'a> {
             .iter()
             .enumerate()
             .filter(|(_, n)| n.ok() && n.pm.is_finite())
-            .max_by(|x, y| x.1.pm.total_cmp(&y.1.pm));
+            .min_by(|x, y| (x.1.pm - pm).abs().total_cmp(&(y.1.pm - pm).abs()));
         let Some((i, best)) = best else {
             return Ok(Solve::Infeasible {
                 closest: None,
@@ -1101,17 +1130,16 @@ impl<'a> Problem<'a> {
                 ),
             });
         };
-        // Refine the maximum by bisection towards the better neighbour.
         let mut best = best.clone();
         for j in [i.wrapping_sub(1), i + 1] {
             if let Some(n) = dual.get(j) {
-                best = self.refine(&best, n, Metric::Bandwidth, bw, bw)?;
+                best = self.refine(&best, n, Metric::Bandwidth, bw, pm, bw)?;
             }
         }
         Ok(Solve::Infeasible {
             closest: best.g,
             reason: format!(
-                "PM {pm:.2} deg is out of reach ({first_why}); the highest worst-case PM at {bw:.3} Hz is {:.2} deg",
+                "no admissible design has PM {pm:.2} deg ({first_why}); at {bw:.3} Hz the admissible worst-case PM nearest to it is {:.2} deg",
                 best.pm
             ),
         })
