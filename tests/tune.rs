@@ -239,10 +239,12 @@ fn random_plants_inside_the_spec_ranges() {
     // keeps the PM above 35° up to high gains), so: the fixed request, and
     // where the tuner answers Infeasible, a request just inside the closest
     // design it reports — which must then be met. Either way the design is
-    // checked independently.
+    // checked independently. (Torque control is infeasible outright on some
+    // draws: with a light wheel damping b_s and a stiff reference c_ref the
+    // outer loop L_o_M needs the inner bandwidth (23) asks for.)
     let mut rng = Rng(0x5b1d_2018_c0ff_ee11);
     let (mut ok_t, mut ok_p) = (0, 0);
-    for i in 0..12 {
+    for i in 0..16 {
         let p = random_params(&mut rng);
         for (req, ok) in [
             (Request::torque(35.0, 8.0), &mut ok_t),

@@ -161,7 +161,7 @@ fn bad_requests_exit_1_with_a_message() {
             "`pm_deg` must lie in (0, 90) degrees",
         ),
         (
-            vec!["tune", "--controller", "torque", "--bandwidth", "-3"],
+            vec!["tune", "--controller", "torque", "--bandwidth=-3"],
             "`bandwidth_hz` must be > 0",
         ),
         (
