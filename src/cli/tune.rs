@@ -347,7 +347,7 @@ fn report_json(req: &Request, d: &Design) -> String {
 
 fn json(req: &Request, o: &Outcome) -> String {
     let (status, reason, design) = match o {
-        Outcome::Tuned(d) => ("tuned", None, Some(d)),
+        Outcome::Tuned(d) => ("tuned", None, Some(&**d)),
         Outcome::Infeasible { closest, reason } => {
             ("infeasible", Some(reason.as_str()), closest.as_deref())
         }

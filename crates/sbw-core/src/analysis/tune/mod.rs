@@ -24,7 +24,7 @@
 //!   and an inner gain margin of at least a given value;
 //! * the contact loop `L_d` (24) stable with PM ≥ `min_contact_pm_deg` over
 //!   the `J_arm × c_arm` grid (default `c_arm ∈ {0, 25, …, 100}` Nm/rad,
-//!   SPEC §7; continuous, as [`closedloop`](super::closedloop) defines
+//!   SPEC §7; continuous, as [`closedloop`] defines
 //!   `L_d`);
 //! * the analytic bounds respected ([`BoundPolicy`]): (21)
 //!   `K_i,M < (α + J_mot/J_w)² k_tb/J_mot + α b_mot/J_mot + J_mot b_s/J_w²`,
@@ -541,7 +541,7 @@ pub struct Design {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
     /// The request is met (module docs).
-    Tuned(Design),
+    Tuned(Box<Design>),
     /// It cannot be met.
     Infeasible {
         /// The closest reachable design, verified (`None`: no admissible
@@ -1209,7 +1209,7 @@ pub fn tune(p: &Params, req: &Request) -> Result<Outcome, TuneError> {
             Solve::Found(g) => {
                 let d = prob.design(&g)?;
                 match meets(&d.report, req) {
-                    Ok(()) => return Ok(Outcome::Tuned(d)),
+                    Ok(()) => return Ok(Outcome::Tuned(Box::new(d))),
                     Err(why) => {
                         let r = &d.report;
                         let (Some((pm, _)), Some((bw, _))) = (r.worst_pm(), r.worst_bandwidth())
@@ -1265,7 +1265,10 @@ pub fn tune(p: &Params, req: &Request) -> Result<Outcome, TuneError> {
 /// ```
 pub fn tune_params(p: &Params, req: &Request) -> Result<(Params, Report), TuneError> {
     match tune(p, req)? {
-        Outcome::Tuned(d) => Ok((d.params, d.report)),
+        Outcome::Tuned(d) => {
+            let d = *d;
+            Ok((d.params, d.report))
+        }
         Outcome::Infeasible { closest, reason } => Err(TuneError::Infeasible { closest, reason }),
     }
 }
