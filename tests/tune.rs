@@ -374,3 +374,41 @@ fn retune_in_one_line_and_errors() {
         "tuning request: `pm_deg` must lie in (0, 90) degrees"
     );
 }
+
+#[test]
+fn an_outer_margin_request_moves_the_limit_off_the_stability_boundary() {
+    // Without it, the highest-bandwidth design sits where L_o_M loses
+    // stability (outer PM ≈ 0); with 20° asked for, the limit is lower and
+    // the verified outer PM is the requested one.
+    let p = Params::chugh2018();
+    let mut req = Request::torque(35.0, 200.0);
+    let Outcome::Infeasible {
+        closest: Some(free),
+        ..
+    } = tune::tune(&p, &req).unwrap()
+    else {
+        panic!()
+    };
+    req.min_outer_pm_deg = Some(20.0);
+    let Outcome::Infeasible {
+        closest: Some(held),
+        reason,
+    } = tune::tune(&p, &req).unwrap()
+    else {
+        panic!()
+    };
+    assert!(reason.contains("outer-loop PM"), "{reason}");
+    let (opm, _) = held.report.worst_outer_pm().unwrap();
+    assert!((opm - 20.0).abs() < 0.5, "{opm}");
+    assert!(free.report.worst_outer_pm().unwrap().0 < 5.0);
+    let (bw_free, _) = free.report.worst_bandwidth().unwrap();
+    let (bw_held, _) = held.report.worst_bandwidth().unwrap();
+    assert!(bw_held < bw_free, "{bw_held} {bw_free}");
+    // And a feasible request keeps it.
+    req.bandwidth_hz = 12.0;
+    let Outcome::Tuned(d) = tune::tune(&p, &req).unwrap() else {
+        panic!()
+    };
+    assert!(d.report.worst_outer_pm().unwrap().0 >= 20.0 - 0.25);
+    check_design(&d.params, &req, "outer PM 20");
+}

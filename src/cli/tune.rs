@@ -79,6 +79,10 @@ pub struct TuneArgs {
     /// Analytic bounds to enforce.
     #[arg(long, value_enum, default_value = "enforce")]
     bounds: BoundsArg,
+    /// Minimum outer-loop (L_o_M / L_o_theta) PM over the J_arm grid [deg]
+    /// (default: stability only).
+    #[arg(long, value_name = "DEG")]
+    min_outer_pm: Option<f64>,
     /// Position: K_i,theta as this fraction of the (36) bound.
     #[arg(long, value_name = "F")]
     ki_fraction: Option<f64>,
@@ -123,6 +127,7 @@ fn request(a: &TuneArgs) -> Result<Request, Error> {
         BoundsArg::EnforceAll => BoundPolicy::EnforceAll,
         BoundsArg::Report => BoundPolicy::Report,
     };
+    r.min_outer_pm_deg = a.min_outer_pm;
     if c == Controller::Torque && (a.ki_fraction.is_some() || a.kd2_fraction.is_some()) {
         return Err("--ki-fraction and --kd2-fraction apply to --controller position".into());
     }

@@ -1175,6 +1175,13 @@ fn meets(r: &Report, req: &Request) -> Result<(), String> {
             b.equation, b.j_arm
         ));
     }
+    if let (Some(min), Some((opm, j))) = (req.min_outer_pm_deg, r.worst_outer_pm()) {
+        if opm < min - PM_TOL_DEG {
+            return Err(format!(
+                "verified outer PM {opm:.2} deg < {min} at J_arm = {j:.4}"
+            ));
+        }
+    }
     if let Some((cpm, j, c)) = r.worst_contact_pm() {
         if cpm < req.min_contact_pm_deg {
             return Err(format!(
@@ -1323,6 +1330,8 @@ mod tests {
     }
 }
 
+/// Prints the designs of a set of requests on both presets (a developer
+/// aid: `cargo test -p sbw-core --lib tune::probe -- --ignored --nocapture`).
 #[cfg(test)]
 mod probe {
     use super::*;
