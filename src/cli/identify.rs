@@ -387,12 +387,26 @@ fn explain(e: SysIdError, plan: &Plan, n: usize, log: &Path) -> Error {
     }
 }
 
-/// Where a gain design plugs in: the parameters with the identified plant,
-/// turned into the parameters to analyse. Today the gains are kept (the
-/// margins show what the identified plant does to the current design);
-/// with `sbw tune` this becomes one line, e.g. `super::tune::design(p)`.
+/// The gain design for the identified plant: the torque and the position
+/// gains tuned (`sbw tune`) to the paper's targets (35° / 12 Hz, 42° /
+/// 5 Hz, worst case over J_arm). A target the identified plant cannot
+/// reach keeps that controller's present gains, and says so.
 fn retune(p: Params) -> Result<Params, Error> {
-    Ok(p)
+    use sbw::core::analysis::tune::{tune_params, Request};
+    let mut out = p;
+    for (name, req) in [
+        ("torque", Request::torque(35.0, 12.0)),
+        ("position", Request::position(42.0, 5.0)),
+    ] {
+        match tune_params(&out, &req) {
+            Ok((q, _)) => {
+                out.gains = q.gains;
+                println!("retuned {name} gains to the paper's target for the identified plant");
+            }
+            Err(e) => println!("{name} gains kept: {e}"),
+        }
+    }
+    Ok(out)
 }
 
 /// Run `sbw identify`.

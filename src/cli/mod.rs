@@ -7,6 +7,7 @@ pub mod params;
 pub mod replay;
 pub mod run;
 pub mod simulate;
+pub mod tune;
 
 use sbw::core::params::Params;
 
