@@ -27,10 +27,14 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// `sbw simulate` with `args` into `name`; panics on failure.
+/// `sbw simulate` with `args` into `name` (on the `start` preset unless
+/// `args` name one); panics on failure.
 fn simulate(name: &str, args: &[&str]) -> PathBuf {
     let out = tmp(name);
     let mut a = vec!["simulate"];
+    if !args.contains(&"--preset") && !args.contains(&"--params") {
+        a.extend_from_slice(&["--preset", "start"]);
+    }
     a.extend_from_slice(args);
     a.extend_from_slice(&["--out", s(&out)]);
     let o = sbw(&a);

@@ -401,9 +401,9 @@ fn retune(p: Params) -> Result<Params, Error> {
         match tune_params(&out, &req) {
             Ok((q, _)) => {
                 out.gains = q.gains;
-                println!("retuned {name} gains to the paper's target for the identified plant");
+                eprintln!("retuned {name} gains to the paper's target for the identified plant");
             }
-            Err(e) => println!("{name} gains kept: {e}"),
+            Err(e) => eprintln!("{name} gains kept: {e}"),
         }
     }
     Ok(out)
@@ -479,8 +479,16 @@ pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
         if let Some(p) = &retuned {
             println!();
             println!(
-                "retune: identified J_mot = {:.5e}, b_mot = {:.5e} in the parameters, gains kept",
-                p.plant.j_mot, p.plant.b_mot
+                "retune: identified J_mot = {:.5e}, b_mot = {:.5e} in the parameters; gains \
+                 K_p,M {:.4}, K_i,M {:.2}, K_p,θ {:.3}, K_d,θ {:.4}, K_i,θ {:.2}, K_d2,θ {:.5}",
+                p.plant.j_mot,
+                p.plant.b_mot,
+                p.gains.torque.kp,
+                p.gains.torque.ki,
+                p.gains.position.kp,
+                p.gains.position.kd,
+                p.gains.position.ki,
+                p.gains.position.kd2
             );
             let loops = all_loop_margins(p)?;
             let bws = analyze::bandwidths(p)?;

@@ -287,8 +287,12 @@ fn channels() -> Vec<Channel> {
     CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect()
 }
 
-/// Push one sample to the logger, topic by topic (allocation-free).
-fn log_sample(tx: &mut sbw::can::logger::LogSender, at: Duration, s: &Sample) {
+/// Push one sample to the logger, topic by topic (allocation-free). A run
+/// in simulated time (`wait`) waits for room rather than drop records.
+fn log_sample(tx: &mut sbw::can::logger::LogSender, at: Duration, s: &Sample, wait: bool) {
+    if wait {
+        tx.wait_for_room(CHANNELS.len());
+    }
     let v: [f64; N_SIGNALS] = s.values();
     let mut col = 0;
     for (ci, (_, fields)) in CHANNELS.iter().enumerate() {
@@ -368,7 +372,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                         ex,
                     );
                     if let Some((tx, _)) = log.as_mut() {
-                        log_sample(tx, at - t0, &smp);
+                        log_sample(tx, at - t0, &smp, !args.realtime);
                     }
                     ticks += 1;
                     peak = peak.max(smp.m_mot.abs());
@@ -380,7 +384,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     }
                 };
                 if args.realtime {
-                    let summary = paced(periods, |k| body(k))?;
+                    let summary = paced(periods, &mut body)?;
                     println!("{summary}");
                 } else {
                     let show = periods > 100_000 && std::io::stderr().is_terminal();
@@ -434,7 +438,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     (f64::NAN, f64::NAN),
                 );
                 if let Some((tx, _)) = log.as_mut() {
-                    log_sample(tx, now - t0, &smp);
+                    log_sample(tx, now - t0, &smp, false);
                 }
                 ticks += 1;
                 peak = peak.max(smp.m_mot.abs());
@@ -459,7 +463,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         drop(tx);
         let stats = lg.finish()?;
         println!(
-            "log: {} ({stats:?})",
+            "{}: {stats}",
             args.out
                 .as_ref()
                 .map(|p| p.display().to_string())

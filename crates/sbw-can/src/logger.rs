@@ -271,6 +271,15 @@ impl LogSender {
         self.ring.dropped()
     }
 
+    /// Wait (sleeping 100 µs at a time) until the ring has room for `n`
+    /// records: for producers that may wait, such as a run in simulated
+    /// time, never for a real-time loop.
+    pub fn wait_for_room(&self, n: usize) {
+        while self.ring.free() < n {
+            std::thread::sleep(std::time::Duration::from_micros(100));
+        }
+    }
+
     /// Signal records refused for a wrong channel or value count.
     #[must_use]
     pub fn rejected(&self) -> u64 {

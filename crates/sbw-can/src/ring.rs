@@ -141,6 +141,15 @@ impl<T: Copy + Send> Producer<T> {
     pub fn capacity(&self) -> usize {
         self.shared.slots.len()
     }
+
+    /// Free slots now (a snapshot: the consumer may free more meanwhile).
+    /// A producer that may wait — a run in simulated time, not a real-time
+    /// loop — checks it before pushing so that nothing is dropped.
+    #[must_use]
+    pub fn free(&self) -> usize {
+        let head = self.shared.head.0.load(Ordering::Acquire);
+        self.shared.slots.len() - self.tail.wrapping_sub(head)
+    }
 }
 
 impl<T: Copy + Send> Consumer<T> {

@@ -1,0 +1,117 @@
+//! `sbw run` and `sbw virtual-wheel` as a user runs them: a run over the
+//! virtual bus against the virtual SENSO-Wheel and ODrive, its MCAP log,
+//! and clear errors for bad arguments and missing interfaces.
+
+use std::process::Command;
+
+fn sbw(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sbw"))
+        .args(args)
+        .output()
+        .expect("run sbw");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("sbw-run-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// Every controller over the virtual bus, both drives: the run completes
+/// in simulated time without a fault, commands torque, and the MCAP log
+/// holds one message per period and topic.
+#[test]
+fn virtual_bus_runs_every_controller_on_both_drives() {
+    for motor in ["sensowheel", "odrive"] {
+        for controller in ["open", "torque", "position"] {
+            let out = tmp(&format!("{motor}-{controller}.mcap"));
+            let (code, stdout, err) = sbw(&[
+                "run",
+                "--bus",
+                "virtual",
+                "--motor",
+                motor,
+                "--controller",
+                controller,
+                "--duration",
+                "2",
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            assert_eq!(code, 0, "{motor} {controller}: {err}");
+            assert!(
+                stdout.contains("2000 periods")
+                    && stdout.contains(" 0 periods with a latched fault"),
+                "{motor} {controller}: {stdout}"
+            );
+            let peak: f64 = stdout
+                .split("peak |M_mot| ")
+                .nth(1)
+                .and_then(|s| s.split(' ').next())
+                .and_then(|s| s.parse().ok())
+                .unwrap_or_else(|| panic!("no peak in {stdout}"));
+            assert!(
+                peak > 0.05 && peak <= 7.5,
+                "{motor} {controller}: peak {peak}"
+            );
+            let bytes = std::fs::read(&out).unwrap();
+            assert!(bytes.starts_with(b"\x89MCAP0\r\n") && bytes.len() > 10_000);
+            let stats = stdout.lines().find(|l| l.contains(": log: ")).unwrap();
+            assert!(
+                stats.contains("10000 signal records") && stats.contains(" 0 dropped"),
+                "{stats}"
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_arguments_and_missing_interfaces_are_clear_errors() {
+    for (args, want) in [
+        (
+            vec!["run", "--bus", "can0"],
+            "expected `virtual` or `socketcan:IFACE`",
+        ),
+        (vec!["run", "--bus", "socketcan:"], "interface name"),
+        (vec!["run", "--duration", "0"], "--duration"),
+        (
+            vec!["run", "--motor", "odrive", "--node-id", "64"],
+            "--node-id 64",
+        ),
+        (
+            vec!["run", "--out", "x.csv", "--duration", "1"],
+            "logs to .mcap",
+        ),
+        (
+            vec!["run", "--bus", "socketcan:sbwnope0", "--duration", "1"],
+            "socketcan:sbwnope0: cannot open",
+        ),
+        (
+            vec!["virtual-wheel", "--bus", "virtual"],
+            "runs on socketcan:IFACE",
+        ),
+        (
+            vec![
+                "virtual-wheel",
+                "--bus",
+                "socketcan:sbwnope0",
+                "--duration",
+                "1",
+            ],
+            "socketcan:sbwnope0 (drive): cannot open",
+        ),
+    ] {
+        let (code, _, err) = sbw(&args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(want),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
