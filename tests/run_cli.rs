@@ -30,6 +30,7 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
     for motor in ["sensowheel", "odrive"] {
         for controller in ["open", "torque", "position"] {
             let out = tmp(&format!("{motor}-{controller}.mcap"));
+            let dump = tmp(&format!("{motor}-{controller}.log"));
             let (code, stdout, err) = sbw(&[
                 "run",
                 "--bus",
@@ -42,6 +43,8 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
                 "2",
                 "--out",
                 out.to_str().unwrap(),
+                "--candump",
+                dump.to_str().unwrap(),
             ]);
             assert_eq!(code, 0, "{motor} {controller}: {err}");
             assert!(
@@ -66,6 +69,27 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
                 stats.contains("10000 signal records") && stats.contains(" 0 dropped"),
                 "{stats}"
             );
+            // Raw frames both ways: at least a command and a feedback per period.
+            let count = |what: &str| -> u64 {
+                stats
+                    .split(what)
+                    .next()
+                    .and_then(|h| h.rsplit(' ').next())
+                    .and_then(|n| n.parse().ok())
+                    .unwrap_or_else(|| panic!("{what} in {stats}"))
+            };
+            assert!(
+                count(" rx frames") >= 2000 && count(" tx frames") >= 2000,
+                "{stats}"
+            );
+            // The candump log decodes with the same codecs, without errors.
+            let mut replay = vec!["replay", dump.to_str().unwrap()];
+            if motor == "odrive" {
+                replay.extend(["--motor", "odrive", "--node-id", "1"]);
+            }
+            let (code, text, err) = sbw(&replay);
+            assert_eq!(code, 0, "{err}");
+            assert!(text.contains(" 0 decode errors"), "{text}");
         }
     }
 }

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use clap::{Args, ValueEnum};
-use sbw::can::bus::{CanBus, SocketCanBus, VirtualBus};
+use sbw::can::bus::{CanBus, SocketCanBus, Tap, VirtualBus};
 use sbw::can::clock::{Clock, RtClock, SimClock};
 use sbw::can::codec::odrive::NodeId;
 use sbw::can::codec::torque_sensor::TorqueSensorConfig;
@@ -93,9 +93,14 @@ pub struct RunArgs {
     /// Run time [s].
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     duration: f64,
-    /// Log file (`.mcap`).
+    /// Log file (`.mcap`): the signals and the raw frames (`/can/rx`,
+    /// `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write the raw frames as a `candump -L` text log (readable by
+    /// `sbw replay`).
+    #[arg(long)]
+    candump: Option<PathBuf>,
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
@@ -168,7 +173,11 @@ pub fn virtual_drive(motor: MotorArg, node_id: u8) -> Result<VirtualDrive, Error
 
 /// A session on the virtual bus against the simulated rig, brought up and
 /// enabled (in simulated time).
-pub type HilSession = Session<HilBus, Box<dyn MotorDriver>, Haptic<f64>>;
+pub type HilSession = Session<Tap<HilBus, TAP_FRAMES>, Box<dyn MotorDriver>, Haptic<f64>>;
+
+/// Frames one period may send and receive that the log keeps (a period
+/// has a handful; more are counted as lost).
+pub const TAP_FRAMES: usize = 64;
 
 /// Build, bring up and enable a session of `kind` over the virtual bus.
 pub fn hil_session(
@@ -192,13 +201,15 @@ pub fn hil_session(
     )?;
     let h = Haptic::<f64>::try_new(p, &Limits::default(), kind)?;
     let mut s = Session::new(
-        hil,
+        Tap::new(hil),
         host_driver(motor, node_id)?,
         h,
         SupervisorConfig::default(),
         Some(sensor),
     )?;
     s.start(&clock)?;
+    // The log starts with the first period; bring-up traffic is not kept.
+    let _ = s.bus_mut().drain(|_, _| {});
     Ok((s, clock))
 }
 
@@ -255,9 +266,9 @@ pub fn hil_trace(
 ) -> (sim::Trace, Option<String>) {
     let mut trace = sim::Trace::with_capacity(periods);
     let mut fault = None;
-    let t0 = s.bus().rig().next_tick();
+    let t0 = s.bus().inner().rig().next_tick();
     for _ in 0..periods {
-        let at = s.bus().rig().next_tick();
+        let at = s.bus().inner().rig().next_tick();
         clock.advance_to(at);
         let r = s.tick(clock.now());
         if fault.is_none() {
@@ -265,10 +276,10 @@ pub fn hil_trace(
                 fault = Some(f.to_string());
             }
         }
-        let rig = s.bus().rig().last();
+        let rig = s.bus().inner().rig().last();
         let (m_arm, ex) = (
-            s.bus().rig().plant().m_arm(),
-            s.bus().rig().plant().excitation(),
+            s.bus().inner().rig().plant().m_arm(),
+            s.bus().inner().rig().plant().excitation(),
         );
         let smp = sample(
             (at - t0).as_secs_f64(),
@@ -301,18 +312,52 @@ fn log_sample(tx: &mut sbw::can::logger::LogSender, at: Duration, s: &Sample, wa
     }
 }
 
+/// Hand the period's raw frames to the logger (`/can/tx`, `/can/rx`,
+/// candump), or just forget them; returns how many did not fit the tap.
+fn log_frames<B: CanBus>(
+    tap: &mut Tap<B, TAP_FRAMES>,
+    tx: Option<&mut sbw::can::logger::LogSender>,
+    at: Duration,
+    wait: bool,
+) -> u64 {
+    match tx {
+        Some(tx) => {
+            if wait {
+                tx.wait_for_room(TAP_FRAMES);
+            }
+            tap.drain(|sent, f| {
+                if sent {
+                    tx.tx(at, f);
+                } else {
+                    tx.rx(at, f);
+                }
+            })
+        }
+        None => tap.drain(|_, _| {}),
+    }
+}
+
 fn logger(
     out: Option<&Path>,
+    candump: Option<(&Path, &str)>,
     meta: &[(&str, String)],
 ) -> Result<Option<(sbw::can::logger::LogSender, Logger)>, Error> {
-    let Some(path) = out else {
+    if out.is_none() && candump.is_none() {
         return Ok(None);
-    };
-    if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
-        return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+    }
+    if let Some(path) = out {
+        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
+            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        }
     }
     let chans = channels();
-    let mut cfg = LoggerConfig::new(&chans).mcap(path);
+    let mut cfg = LoggerConfig::new(&chans);
+    if let Some(path) = out {
+        cfg = cfg.mcap(path);
+    }
+    if let Some((path, iface)) = candump {
+        cfg = cfg.candump(path, iface);
+    }
     for (k, v) in meta {
         cfg = cfg.metadata(k, v.clone());
     }
@@ -337,11 +382,20 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         ("params_toml", p.to_toml()),
         ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
     ];
-    let mut log = logger(args.out.as_deref(), &meta)?;
+    let iface = match &bus {
+        BusSpec::Virtual => "vcan-virtual".to_string(),
+        BusSpec::SocketCan(i) => i.clone(),
+    };
+    let mut log = logger(
+        args.out.as_deref(),
+        args.candump.as_deref().map(|p| (p, iface.as_str())),
+        &meta,
+    )?;
     let mut faults = 0u64;
     let mut first_fault: Option<String> = None;
     let mut ticks = 0u64;
     let mut peak = 0.0f64;
+    let mut frames_lost = 0u64;
     match bus {
         BusSpec::Virtual => {
             let (mut s, clock) = hil_session(
@@ -352,16 +406,16 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 RIG_EXCITATION,
                 args.seed,
             )?;
-            let t0 = s.bus().rig().next_tick();
+            let t0 = s.bus().inner().rig().next_tick();
             {
                 let mut body = |_k: u64| {
-                    let at = s.bus().rig().next_tick();
+                    let at = s.bus().inner().rig().next_tick();
                     clock.advance_to(at);
                     let r = s.tick(clock.now());
-                    let rig = s.bus().rig().last();
+                    let rig = s.bus().inner().rig().last();
                     let (m_arm, ex) = (
-                        s.bus().rig().plant().m_arm(),
-                        s.bus().rig().plant().excitation(),
+                        s.bus().inner().rig().plant().m_arm(),
+                        s.bus().inner().rig().plant().excitation(),
                     );
                     let smp = sample(
                         (at - t0).as_secs_f64(),
@@ -370,6 +424,12 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                         Some(&rig),
                         m_arm,
                         ex,
+                    );
+                    frames_lost += log_frames(
+                        s.bus_mut(),
+                        log.as_mut().map(|l| &mut l.0),
+                        at - t0,
+                        !args.realtime,
                     );
                     if let Some((tx, _)) = log.as_mut() {
                         log_sample(tx, at - t0, &smp, !args.realtime);
@@ -418,13 +478,14 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             let h = Haptic::<f64>::try_new(&p, &Limits::default(), kind)?;
             let sensor = TorqueSensorConfig::DEFAULT;
             let mut s = Session::new(
-                bus,
+                Tap::<_, TAP_FRAMES>::new(bus),
                 host_driver(args.motor, args.node_id)?,
                 h,
                 SupervisorConfig::default(),
                 Some(sensor),
             )?;
             s.start(&clock)?;
+            let _ = s.bus_mut().drain(|_, _| {});
             let t0 = clock.now();
             let summary = paced(periods, |_| {
                 let now = clock.now();
@@ -437,6 +498,8 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     f64::NAN,
                     (f64::NAN, f64::NAN),
                 );
+                frames_lost +=
+                    log_frames(s.bus_mut(), log.as_mut().map(|l| &mut l.0), now - t0, false);
                 if let Some((tx, _)) = log.as_mut() {
                     log_sample(tx, now - t0, &smp, false);
                 }

@@ -38,10 +38,12 @@ use crate::CanFrame;
 mod error_frame;
 #[cfg(all(feature = "socketcan", target_os = "linux"))]
 pub mod socketcan;
+pub mod tap;
 pub mod virtual_bus;
 
 #[cfg(all(feature = "socketcan", target_os = "linux"))]
 pub use socketcan::SocketCanBus;
+pub use tap::Tap;
 pub use virtual_bus::{Faults, NodeIndex, NodeStats, VirtualBus, VirtualNode};
 
 /// A CAN bus as the loop sees it: one node's view.
