@@ -257,6 +257,64 @@ pub fn sample(
     }
 }
 
+/// One period of a virtual-bus session at the rig's next tick (simulated
+/// time): the tick's time since `t0`, its report and its [`Sample`].
+fn hil_tick(s: &mut HilSession, clock: &SimClock, t0: Duration) -> (Duration, TickReport, Sample) {
+    let at = s.bus().inner().rig().next_tick();
+    clock.advance_to(at);
+    let r = s.tick(clock.now());
+    let rig = s.bus().inner().rig();
+    let (last, m_arm, ex) = (rig.last(), rig.plant().m_arm(), rig.plant().excitation());
+    let smp = sample(
+        (at - t0).as_secs_f64(),
+        &r,
+        s.controller(),
+        Some(&last),
+        m_arm,
+        ex,
+    );
+    (at - t0, r, smp)
+}
+
+/// What a run counts, period by period.
+#[derive(Default)]
+struct RunStats {
+    ticks: u64,
+    peak: f64,
+    faults: u64,
+    first_fault: Option<String>,
+    frames_lost: u64,
+}
+
+impl RunStats {
+    /// Count one period and log it (frames, then signals).
+    fn period<B: CanBus>(
+        &mut self,
+        r: &TickReport,
+        smp: &Sample,
+        tap: &mut Tap<B, TAP_FRAMES>,
+        log: Option<&mut sbw::can::logger::LogSender>,
+        at: Duration,
+        wait: bool,
+    ) {
+        match log {
+            Some(tx) => {
+                self.frames_lost += log_frames(tap, Some(&mut *tx), at, wait);
+                log_sample(tx, at, smp, wait);
+            }
+            None => self.frames_lost += log_frames(tap, None, at, wait),
+        }
+        self.ticks += 1;
+        self.peak = self.peak.max(smp.m_mot.abs());
+        if let Some(f) = &r.fault {
+            self.faults += 1;
+            if self.first_fault.is_none() {
+                self.first_fault = Some(f.to_string());
+            }
+        }
+    }
+}
+
 /// `periods` periods of a virtual-bus session in simulated time, recorded;
 /// the first fault (if any) stops nothing but is returned.
 pub fn hil_trace(
@@ -268,27 +326,12 @@ pub fn hil_trace(
     let mut fault = None;
     let t0 = s.bus().inner().rig().next_tick();
     for _ in 0..periods {
-        let at = s.bus().inner().rig().next_tick();
-        clock.advance_to(at);
-        let r = s.tick(clock.now());
+        let (_, r, smp) = hil_tick(s, clock, t0);
         if fault.is_none() {
             if let Some(f) = &r.fault {
                 fault = Some(f.to_string());
             }
         }
-        let rig = s.bus().inner().rig().last();
-        let (m_arm, ex) = (
-            s.bus().inner().rig().plant().m_arm(),
-            s.bus().inner().rig().plant().excitation(),
-        );
-        let smp = sample(
-            (at - t0).as_secs_f64(),
-            &r,
-            s.controller(),
-            Some(&rig),
-            m_arm,
-            ex,
-        );
         trace.push(&smp);
     }
     (trace, fault)
@@ -391,11 +434,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         args.candump.as_deref().map(|p| (p, iface.as_str())),
         &meta,
     )?;
-    let mut faults = 0u64;
-    let mut first_fault: Option<String> = None;
-    let mut ticks = 0u64;
-    let mut peak = 0.0f64;
-    let mut frames_lost = 0u64;
+    let mut st = RunStats::default();
     match bus {
         BusSpec::Virtual => {
             let (mut s, clock) = hil_session(
@@ -409,39 +448,16 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             let t0 = s.bus().inner().rig().next_tick();
             {
                 let mut body = |_k: u64| {
-                    let at = s.bus().inner().rig().next_tick();
-                    clock.advance_to(at);
-                    let r = s.tick(clock.now());
-                    let rig = s.bus().inner().rig().last();
-                    let (m_arm, ex) = (
-                        s.bus().inner().rig().plant().m_arm(),
-                        s.bus().inner().rig().plant().excitation(),
-                    );
-                    let smp = sample(
-                        (at - t0).as_secs_f64(),
+                    let (at, r, smp) = hil_tick(&mut s, &clock, t0);
+                    let wait = !args.realtime;
+                    st.period(
                         &r,
-                        s.controller(),
-                        Some(&rig),
-                        m_arm,
-                        ex,
-                    );
-                    frames_lost += log_frames(
+                        &smp,
                         s.bus_mut(),
                         log.as_mut().map(|l| &mut l.0),
-                        at - t0,
-                        !args.realtime,
+                        at,
+                        wait,
                     );
-                    if let Some((tx, _)) = log.as_mut() {
-                        log_sample(tx, at - t0, &smp, !args.realtime);
-                    }
-                    ticks += 1;
-                    peak = peak.max(smp.m_mot.abs());
-                    if r.fault.is_some() {
-                        faults += 1;
-                        if first_fault.is_none() {
-                            first_fault = r.fault.map(|f| f.to_string());
-                        }
-                    }
                 };
                 if args.realtime {
                     let summary = paced(periods, &mut body)?;
@@ -460,8 +476,9 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 }
             }
             println!(
-                "virtual bus, {:?} drive, {kind}: {ticks} periods in simulated time{}",
+                "virtual bus, {:?} drive, {kind}: {} periods in simulated time{}",
                 args.motor,
+                st.ticks,
                 if args.realtime {
                     " (paced at 1 kHz)"
                 } else {
@@ -490,38 +507,43 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             let summary = paced(periods, |_| {
                 let now = clock.now();
                 let r = s.tick(now);
+                let nan = (f64::NAN, f64::NAN);
                 let smp = sample(
                     (now - t0).as_secs_f64(),
                     &r,
                     s.controller(),
                     None,
                     f64::NAN,
-                    (f64::NAN, f64::NAN),
+                    nan,
                 );
-                frames_lost +=
-                    log_frames(s.bus_mut(), log.as_mut().map(|l| &mut l.0), now - t0, false);
-                if let Some((tx, _)) = log.as_mut() {
-                    log_sample(tx, now - t0, &smp, false);
-                }
-                ticks += 1;
-                peak = peak.max(smp.m_mot.abs());
-                if r.fault.is_some() {
-                    faults += 1;
-                    if first_fault.is_none() {
-                        first_fault = r.fault.map(|f| f.to_string());
-                    }
-                }
+                st.period(
+                    &r,
+                    &smp,
+                    s.bus_mut(),
+                    log.as_mut().map(|l| &mut l.0),
+                    now - t0,
+                    false,
+                );
             })?;
             println!("{summary}");
             s.stop()?;
         }
     }
     println!(
-        "{ticks} periods, peak |M_mot| {peak:.3} Nm, {faults} periods with a latched fault{}",
-        first_fault
+        "{} periods, peak |M_mot| {:.3} Nm, {} periods with a latched fault{}",
+        st.ticks,
+        st.peak,
+        st.faults,
+        st.first_fault
             .map(|f| format!(" (first: {f})"))
             .unwrap_or_default()
     );
+    if st.frames_lost > 0 {
+        eprintln!(
+            "warning: {} frames did not fit the per-period tap and were not logged",
+            st.frames_lost
+        );
+    }
     if let Some((tx, lg)) = log {
         drop(tx);
         let stats = lg.finish()?;
