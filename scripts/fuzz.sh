@@ -19,9 +19,6 @@ if [ ${#targets[@]} -eq 0 ]; then
 fi
 out=target/reliability
 mkdir -p "$out"
-json="$out/fuzz.json"
-echo "[" > "$json.tmp"
-first=1
 status=0
 for t in "${targets[@]}"; do
   work=target/fuzz-corpus/$t
@@ -40,13 +37,10 @@ for t in "${targets[@]}"; do
   cov=$(grep -E '^#[0-9]+.*cov: [0-9]+' "$log" | tail -1 | sed -E 's/.*cov: ([0-9]+).*/\1/' || true)
   corpus=$(ls "$work" | wc -l)
   echo "    rc $rc; ${done_line:-no Done line}; coverage ${cov:-?}; corpus $corpus"
-  [ $first -eq 1 ] || echo "," >> "$json.tmp"
-  first=0
-  printf '{"target": "%s", "runs_requested": %s, "runs": %s, "wall_seconds": %s, "exit_code": %s, "coverage": %s, "corpus": %s}' \
-    "$t" "$runs" "${executed:-0}" "$secs" "$rc" "${cov:-null}" "$corpus" >> "$json.tmp"
+  # One figure file per target, so targets can be run with different counts.
+  printf '{"target": "%s", "runs_requested": %s, "runs": %s, "wall_seconds": %s, "exit_code": %s, "coverage": %s, "corpus": %s}\n' \
+    "$t" "$runs" "${executed:-0}" "$secs" "$rc" "${cov:-null}" "$corpus" > "$out/fuzz-$t.json"
   [ $rc -eq 0 ] || status=1
 done
-echo "]" >> "$json.tmp"
-mv "$json.tmp" "$json"
-echo "figures: $json"
+echo "figures: $out/fuzz-<target>.json"
 exit $status

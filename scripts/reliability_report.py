@@ -6,7 +6,7 @@ Inputs (all optional; a missing one is reported as not run):
   target/reliability/properties_long.json  the same, long run (--ignored)
   target/reliability/soak.json             60 s soak (normal run)
   target/reliability/soak_long.json        one-hour soak (--ignored)
-  target/reliability/fuzz.json             scripts/fuzz.sh
+  target/reliability/fuzz-<target>.json    scripts/fuzz.sh
   target/reliability/bad_inputs.json       tests/bad_inputs.rs
   target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix.rs
 
@@ -81,7 +81,7 @@ def main():
                "Long run (`SBW_PROPERTY_STEPS=100000000 cargo test --release --test reliability -- --ignored`)")
 
     out.append("## 2. Fuzzing\n")
-    fz = load("fuzz.json")
+    fz = [json.loads(p.read_text()) for p in sorted(REL.glob("fuzz-*.json"))] or None
     if fz is None:
         out.append("Not run (`scripts/fuzz.sh`).\n")
     else:
