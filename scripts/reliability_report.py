@@ -93,10 +93,12 @@ def main():
             out.append(f"| {r['target']} | {r['runs_requested']:,} | {r['runs']:,} | {float(r['wall_seconds']):.0f} | "
                        f"{res} | {r['coverage']} | {r['corpus']} |")
         out.append("")
-    out.append("Found so far: `log_reader` — a corrupted chunk in an MCAP log makes the `mcap` crate (0.26) "
-               "allocate a field of its declared size (3 GiB) before checking that the bytes exist "
-               "(out-of-memory, not a panic in our code). Kept as the ignored regression test "
-               "`crates/sbw-can/tests/fuzz_regressions.rs`; not fixed yet.\n")
+    out.append("Found so far (`log_reader`): two corrupted MCAP logs make the `mcap` crate (0.26) allocate a "
+               "record field of its declared size — 3 GiB inside a chunk, 4 GB in a Metadata string map — "
+               "before checking that the bytes exist: an out-of-memory abort, not an error. The decoders, the "
+               "E2E receiver and the parameter loader have no finding. Both inputs are kept as ignored "
+               "regression tests in `crates/sbw-can/tests/fuzz_regressions.rs`; the guard (checking record "
+               "lengths before the crate parses them) is not written yet.\n")
 
     out.append("## 3. Fault reactions (hardware-in-the-loop on the virtual bus)\n")
     fr = ROOT / "target" / "tmp" / "fault_reactions.md"
