@@ -392,7 +392,12 @@ impl Supervisor {
     /// A supervisor in [`SafeState::Running`], nothing seen yet.
     pub fn new(cfg: SupervisorConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
-        Ok(Supervisor {
+        Ok(Self::fresh(cfg))
+    }
+
+    /// Running, nothing seen, for an already validated `cfg`.
+    fn fresh(cfg: SupervisorConfig) -> Self {
+        Supervisor {
             cfg,
             ramp_step: cfg.ramp_slope * cfg.ts.as_secs_f64(),
             tick: 0,
@@ -407,7 +412,7 @@ impl Supervisor {
             measurement: None,
             m_tb: None,
             now: Duration::ZERO,
-        })
+        }
     }
 
     /// The configuration.
@@ -448,23 +453,7 @@ impl Supervisor {
     /// the drive up again before commanding torque.
     pub fn reset(&mut self) {
         // `new` validated the same configuration already.
-        let cfg = self.cfg;
-        *self = Supervisor {
-            cfg,
-            ramp_step: cfg.ramp_slope * cfg.ts.as_secs_f64(),
-            tick: 0,
-            fault: None,
-            state: SafeState::Running,
-            last_command: 0.0,
-            last_seq: None,
-            missed_feedback: 0,
-            stale_sensor: 0,
-            e2e_errors: 0,
-            good_theta: None,
-            measurement: None,
-            m_tb: None,
-            now: Duration::ZERO,
-        };
+        *self = Self::fresh(self.cfg);
     }
 
     /// Latch `reason` at this period unless a fault is latched already.
