@@ -19,8 +19,12 @@
 //!   same design and input, the `biquad` and `idsp` crates (the equivalence
 //!   of the three is `tests/biquad_compare.rs`);
 //! - `sos` — the reference cascades `G_ref` and `G_ref⁻¹F` (7)–(9);
-//! - `plant` — the exact-ZOH plant step (2)–(4);
-//! - `driver`, `sensors` — the simulated world's inputs per sub-step;
+//! - `plant` — the exact-ZOH plant step (2)–(4), and one period of 10
+//!   sub-steps three ways: held input (`Φ x + Γ u`), inputs changing per
+//!   sub-step through the period map (`Φ x + Σ Γ_i u_i`, what the loop
+//!   runs) and the same stepped sub-step by sub-step;
+//! - `driver`, `sensors` — the simulated world's inputs: one sub-step
+//!   sample, and a period's 10 in one `Driver::sample_many` call;
 //! - `controller` — each controller's `step` (open loop (9), torque (13),
 //!   position (25)/(29); `haptic` steps all three: active + two tracking);
 //! - `closed_loop` — one period of `sim::ClosedLoop` (sensors, controller,
@@ -201,11 +205,32 @@ fn plant_steps(c: &mut Criterion) {
             black_box(imp.step(&[black_box(us[i]), 0.0, 0.0]))
         })
     });
-    let mut over = OversampledPlant::<f64, 3, 6>::new(&plant::impedance(&p), p.ts, 10).unwrap();
+    // One period of 10 sub-steps, three ways: the input held (`Φ x + Γ u`),
+    // the input changing at every sub-step through the period map
+    // (`Φ x + Σ Γ_i u_i`, what the closed loop runs), and the same stepped
+    // sub-step by sub-step (the reference realisation).
+    let over = OversampledPlant::<f64, 3, 6>::new(&plant::impedance(&p), p.ts, 10).unwrap();
+    let mut held = over;
     g.bench_function("period_10_substeps/impedance/f64", |b| {
         b.iter(|| {
             i = (i + 1) & (N_IN - 1);
-            black_box(over.step_held(&[black_box(us[i]), 0.0, 0.0]))
+            black_box(held.step_held(&[black_box(us[i]), 0.0, 0.0]))
+        })
+    });
+    let mut map = over;
+    g.bench_function("period_map_10_varying/impedance/f64", |b| {
+        b.iter(|| {
+            i = (i + 1) & (N_IN - 1);
+            let u = black_box(&us[i % (N_IN - 16)..][..16]);
+            black_box(map.advance_with(|j| [u[j as usize], 0.0, 0.5]))
+        })
+    });
+    let mut sub = over;
+    g.bench_function("substeps_10_varying/impedance/f64", |b| {
+        b.iter(|| {
+            i = (i + 1) & (N_IN - 1);
+            let u = black_box(&us[i % (N_IN - 16)..][..16]);
+            black_box(sub.step_substeps(|j| [u[j as usize], 0.0, 0.5]))
         })
     });
     g.finish();
@@ -253,6 +278,20 @@ fn world_inputs(c: &mut Criterion) {
                     k = 0;
                 }
                 black_box(d.sample(black_box(k as f64 * dt)))
+            })
+        });
+        // A period's 10 sub-steps in one call, as the closed loop samples.
+        let mut d = Driver::new(ex, 0, dt).unwrap();
+        let mut k = 0u64;
+        let mut buf = [(0.0, 0.0); 10];
+        g.bench_function(format!("sample_many_10/{name}"), |b| {
+            b.iter(|| {
+                k += 1;
+                if k == 60_000 {
+                    k = 0;
+                }
+                d.sample_many(black_box(k as f64 * p.ts), dt, 0, &mut buf);
+                black_box(&buf);
             })
         });
     }
@@ -355,7 +394,8 @@ fn time_periods<T: Real>(start: &ClosedLoop<T>, iters: u64) -> Duration {
             sim = *start;
             k = 0;
         }
-        black_box(sim.step());
+        // By reference: the harness does not copy the 136-byte sample.
+        black_box(&sim.step());
         k += 1;
     }
     t0.elapsed()

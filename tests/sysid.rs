@@ -393,7 +393,7 @@ fn foh_plant_matches_oversampled_plant() {
     for k in 0..400 {
         let t0 = k as f64 * ts;
         let m_mot = 0.5 * ((k / 37) % 2) as f64 - 0.25;
-        let y = over.plant.model.c * over.plant.x;
+        let y = over.model().c * over.x();
         let got = fast.read();
         for (g, r) in got.iter().zip([out::M_TB, out::THETA_MOT, out::OMEGA_MOT]) {
             worst = worst.max((g - y[r]).abs());

@@ -4,13 +4,17 @@
 //! through a fault and its ramp to the disabled state, counted by a global
 //! allocator (the pattern of the workspace's `tests/alloc.rs`).
 //!
-//! Its own test binary with one `#[test]`, so the counter sees only this
-//! work. The virtual bus's queues are warmed up before counting: a
+//! Its own test binary with one `#[test]`; the allocator counts only on the
+//! thread inside the counted region (a thread-local flag, as in the
+//! workspace's `tests/alloc.rs`), so the harness's own threads — which
+//! allocate, e.g. to report a slow test on a loaded machine, and once did
+//! add 4 to this figure — cannot. The virtual bus's queues are warmed up before counting: a
 //! `VecDeque` grows to its working size once, as a socket buffer is sized
 //! once.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sbw_can::bus::{Faults, Filter, VirtualBus};
@@ -33,18 +37,29 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // Const-initialised: reading it never allocates.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    if COUNTING.with(Cell::get) {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 // SAFETY: forwards every call unchanged to the system allocator, which
 // upholds the `GlobalAlloc` contract; the counter has no effect on memory.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        note();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        note();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -56,6 +71,14 @@ const STEPS: usize = 20_000;
 
 #[test]
 fn session_and_rig_periods_never_allocate() {
+    // The counter works: a Vec allocates once on the counting thread.
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
+    let v = std::hint::black_box(Vec::<u8>::with_capacity(8));
+    COUNTING.with(|c| c.set(false));
+    drop(v);
+    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed) - before, 1);
+
     let p = Params::start();
     let limits = Limits {
         quantum: Some(Limits::SENSO_QUANTUM),
@@ -111,6 +134,7 @@ fn session_and_rig_periods_never_allocate() {
             },
         );
         let before = ALLOCATIONS.load(Ordering::Relaxed);
+        COUNTING.with(|c| c.set(true));
         for k in 0..STEPS {
             if k == STEPS - 200 {
                 bus.drop_next(drive, 5);
@@ -120,6 +144,7 @@ fn session_and_rig_periods_never_allocate() {
                 assert_eq!(r.state, SafeState::Running);
             }
         }
+        COUNTING.with(|c| c.set(false));
         let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
         assert_eq!(s.supervisor().state(), SafeState::Disabled);
         report.push((if senso { "sensowheel" } else { "odrive" }, n));

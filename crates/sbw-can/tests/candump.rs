@@ -79,7 +79,9 @@ proptest! {
     #[test]
     fn mangled_frames_are_errors_with_the_right_line(
         f in frame(),
-        junk in "[g-zG-Z!$%]{1,3}",
+        // No `R`/`r`: appended to an empty data field (`3CC#`) it makes a
+        // valid remote frame (`3CC#R`), which proptest found.
+        junk in "[g-qs-zG-QS-Z!$%]{1,3}",
         before in 0usize..5,
     ) {
         let good = format_line(Duration::from_secs(1), "can0", &f, None);

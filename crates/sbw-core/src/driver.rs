@@ -233,6 +233,14 @@ impl Driver {
         let mut tone_amp = 0.0;
         let mut omega = [0.0; MAX_TONES];
         let (mut rot_c, mut rot_s) = ([1.0; MAX_TONES], [0.0; MAX_TONES]);
+        if let Excitation::Sine { amplitude, hz } = excitation {
+            // One tone of zero phase: the sine shares the multisine's phasor
+            // recursion on the driver's grid (see `sample`).
+            omega[0] = 2.0 * PI * hz;
+            rot_c[0] = libm::cos(omega[0] * dt);
+            rot_s[0] = libm::sin(omega[0] * dt);
+            tone_amp = amplitude;
+        }
         if let Excitation::Multisine { rms, f0, f1, tones } = excitation {
             for i in 0..tones {
                 let frac = if tones > 1 {
@@ -293,7 +301,8 @@ impl Driver {
     /// `(θ_s,req, ω_s,req)` at time `t` \[s\]. Call once per driver step `dt`
     /// with increasing `t`: the noise generator advances one step per call.
     ///
-    /// The multisine is evaluated on the driver's grid `t = k dt` by a phasor
+    /// The multisine, and the sine as a multisine of one tone, are evaluated
+    /// on the driver's grid `t = k dt` by a phasor
     /// recursion: each tone's `(cos φ, sin φ)` is rotated by the constant
     /// `(cos ω dt, sin ω dt)` from one step to the next (four multiplies per
     /// tone instead of a `sin` and a `cos`). The phasors are recomputed
@@ -308,13 +317,7 @@ impl Driver {
     pub fn sample(&mut self, t: f64) -> (f64, f64) {
         match self.excitation {
             Excitation::Step { amplitude, t0 } => (if t >= t0 { amplitude } else { 0.0 }, 0.0),
-            Excitation::Sine { amplitude, hz } => {
-                let w = 2.0 * PI * hz;
-                (
-                    amplitude * libm::sin(w * t),
-                    amplitude * w * libm::cos(w * t),
-                )
-            }
+            Excitation::Sine { .. } => self.on_grid_or_direct(t, 1),
             Excitation::Chirp {
                 amplitude,
                 f0,
@@ -337,23 +340,53 @@ impl Driver {
                     amplitude * 2.0 * PI * f_inst * libm::cos(phase),
                 )
             }
-            Excitation::Multisine { tones, .. } => {
-                let kf = t / self.dt;
-                let k = libm::round(kf);
-                // On the grid (to far better than the grid's own rounding)
-                // and within the exactly representable step counts.
-                if k >= 0.0 && (kf - k).abs() <= 1e-6 && k < 4.0e15 {
-                    self.multisine_on_grid(k as u64, tones)
-                } else {
-                    self.multisine_direct(t, tones)
-                }
-            }
+            Excitation::Multisine { tones, .. } => self.on_grid_or_direct(t, tones),
             Excitation::Noise { .. } => {
                 let y = (self.noise[0], self.noise[1]);
                 let n = self.rng.normal();
                 self.noise = self.noise_a * self.noise + self.noise_b * n;
                 y
             }
+        }
+    }
+
+    /// `(θ_s,req, ω_s,req)` at the times `t + (first + k) dt` for
+    /// `k = 0..out.len()`, into `out`: the same values, bit for bit, as
+    /// [`Driver::sample`] called at each of those times in order (a test
+    /// checks it), with one dispatch on the excitation for the whole run of
+    /// samples instead of one per sample. The closed loop samples a period's
+    /// sub-steps this way.
+    pub fn sample_many(&mut self, t: f64, dt: f64, first: u32, out: &mut [(f64, f64)]) {
+        // `first + k` summed in f64: exact for integers, so the same time as
+        // `t + f64::from(first + k) * dt`, without an overflow check.
+        let first = f64::from(first);
+        let at = |k: usize| t + (first + k as f64) * dt;
+        match self.excitation {
+            Excitation::Step { amplitude, t0 } => {
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = (if at(k) >= t0 { amplitude } else { 0.0 }, 0.0);
+                }
+            }
+            _ => {
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = self.sample(at(k));
+                }
+            }
+        }
+    }
+
+    /// A sum of `tones` phasors at `t`: by the recursion on the driver's
+    /// grid, by the direct sum off it (see [`Driver::sample`]).
+    #[inline]
+    fn on_grid_or_direct(&mut self, t: f64, tones: usize) -> (f64, f64) {
+        let kf = t / self.dt;
+        let k = crate::real::round(kf);
+        // On the grid (to far better than the grid's own rounding) and
+        // within the exactly representable step counts.
+        if k >= 0.0 && (kf - k).abs() <= 1e-6 && k < 4.0e15 {
+            self.multisine_on_grid(k as u64, tones)
+        } else {
+            self.multisine_direct(t, tones)
         }
     }
 
@@ -504,6 +537,85 @@ mod tests {
         // Off the grid: the direct sum.
         let t = 0.123_456_7;
         assert_eq!(jump.sample(t), jump.multisine_direct(t, 40));
+    }
+
+    #[test]
+    fn sine_recursion_matches_sin_and_cos() {
+        // 60 s at 0.1 ms: the one-tone phasor against the closed form.
+        let (dt, a, hz) = (1e-4, 0.05, 2.0);
+        let mut d = Driver::new(Excitation::Sine { amplitude: a, hz }, 0, dt).unwrap();
+        let w = 2.0 * PI * hz;
+        let (mut e_th, mut e_om) = (0.0f64, 0.0f64);
+        for k in 0..600_000u64 {
+            let t = k as f64 * dt;
+            let (th, om) = d.sample(t);
+            e_th = e_th.max((th - a * libm::sin(w * t)).abs());
+            e_om = e_om.max((om - a * w * libm::cos(w * t)).abs());
+        }
+        std::println!(
+            "sine phasor vs sin/cos: θ {:.1e}, ω {:.1e} (relative to the peak)",
+            e_th / a,
+            e_om / (a * w)
+        );
+        // The closed form's own phase ω t rounds by ~1e-16 · 750 rad.
+        assert!(
+            e_th <= 1e-12 * a && e_om <= 1e-12 * a * w,
+            "{e_th:e} {e_om:e}"
+        );
+    }
+
+    #[test]
+    fn sample_many_is_sample_in_order() {
+        let excitations = [
+            Excitation::Step {
+                amplitude: 0.1,
+                t0: 0.01234,
+            },
+            Excitation::Sine {
+                amplitude: 0.1,
+                hz: 3.0,
+            },
+            Excitation::Chirp {
+                amplitude: 0.1,
+                f0: 0.5,
+                f1: 8.0,
+                duration: 1.0,
+            },
+            Excitation::Multisine {
+                rms: 0.05,
+                f0: 0.2,
+                f1: 10.0,
+                tones: 7,
+            },
+            Excitation::Noise {
+                rms: 0.05,
+                cutoff_hz: 10.0,
+            },
+        ];
+        let (ts, n) = (1e-3, 10u32);
+        let dt = ts / f64::from(n);
+        for ex in excitations {
+            let mut one = Driver::new(ex, 5, dt).unwrap();
+            let mut many = one;
+            let mut buf = [(0.0, 0.0); 4];
+            for k in 0..3000u64 {
+                let t = k as f64 * ts;
+                // Chunks of 4, 4, 2: as the closed loop fills a period.
+                for first in [0u32, 4, 8] {
+                    let len = (n - first).min(4) as usize;
+                    many.sample_many(t, dt, first, &mut buf[..len]);
+                    for (j, got) in buf[..len].iter().enumerate() {
+                        let want = one.sample(t + f64::from(first + j as u32) * dt);
+                        assert_eq!(
+                            *got,
+                            want,
+                            "{ex:?} at period {k}, sub-step {}",
+                            first + j as u32
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

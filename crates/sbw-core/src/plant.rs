@@ -270,18 +270,60 @@ impl<T: Real> DiscretePlant<T, 3, 6> {
     }
 }
 
+/// Most sub-steps per period for which [`OversampledPlant`] keeps the
+/// per-sub-step input maps `A^(n−1−i) B` (the default world runs 10).
+pub const PERIOD_MAP_SUBSTEPS: usize = 16;
+
 /// A plant stepped `n` ZOH sub-steps per controller period.
 ///
 /// The sub-step model is the exact ZOH at `T_s / n`; holding an input for
 /// `n` sub-steps is then exactly the ZOH at `T_s` (the semigroup property),
 /// so oversampling costs no accuracy for held inputs and lets inputs that are
 /// *not* held (the driver's) change within the period.
+///
+/// A period is not stepped sub-step by sub-step: by linearity,
+///
+/// ```text
+/// x[n] = A^n x[0] + Σ_{i<n} A^(n−1−i) B u[i]
+/// ```
+///
+/// so the period map `Φ = A^n`, the held-input map `Γ = Σ_i A^(n−1−i) B` and
+/// (for `n ≤` [`PERIOD_MAP_SUBSTEPS`]) each sub-step's input map
+/// `Γ_i = A^(n−1−i) B` are formed once, in `f64`, when the plant is built.
+/// A period then costs one `N×N` and `n` `N×M` products instead of `n` of
+/// each (`N = 4`): 136 instead of 280 multiply-adds for the impedance plant
+/// at 10 sub-steps, 28 for a held input. Above [`PERIOD_MAP_SUBSTEPS`] the
+/// sub-steps are stepped one by one ([`OversampledPlant::step_substeps`],
+/// which is also the independent realisation the tests compare with: the two
+/// agree to rounding, 1.3e-13 relative at 16 sub-steps, 6e-14 at 10).
+///
+/// ```
+/// use sbw_core::params::Params;
+/// use sbw_core::plant::{self, OversampledPlant};
+/// let p = Params::start();
+/// let ss = plant::impedance(&p);
+/// let mut a = OversampledPlant::<f64, 3, 6>::new(&ss, p.ts, 10).unwrap();
+/// let mut b = a;
+/// let u = |i: u32| [1e-3 * f64::from(i), 0.0, 0.5];
+/// a.step_with(u);
+/// b.step_substeps(u);
+/// let (xa, xb) = (a.x(), b.x());
+/// for k in 0..4 {
+///     assert!((xa[k] - xb[k]).abs() <= 1e-13 * xb[k].abs().max(1e-9));
+/// }
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct OversampledPlant<T: Real, const M: usize, const P: usize> {
     /// The sub-step plant.
-    pub plant: DiscretePlant<T, M, P>,
+    plant: DiscretePlant<T, M, P>,
     /// Sub-steps per period (≥ 1).
-    pub n: u32,
+    n: u32,
+    /// `Φ = A^n`.
+    phi: SMatrix<T, N_STATES, N_STATES>,
+    /// `Γ = Σ_{i<n} A^(n−1−i) B`: the map of an input held for the period.
+    gamma: SMatrix<T, N_STATES, M>,
+    /// `Γ_i = A^(n−1−i) B` for `i < n` when `n ≤ PERIOD_MAP_SUBSTEPS`.
+    gamma_i: [SMatrix<T, N_STATES, M>; PERIOD_MAP_SUBSTEPS],
 }
 
 /// Oversampling must be at least one sub-step per period.
@@ -289,35 +331,127 @@ pub struct OversampledPlant<T: Real, const M: usize, const P: usize> {
 pub struct ZeroSubsteps;
 
 impl<T: Real, const M: usize, const P: usize> OversampledPlant<T, M, P> {
-    /// Discretise `ss` by ZOH at `ts / n`.
+    /// Discretise `ss` by ZOH at `ts / n` and form the period maps.
     pub fn new(ss: &StateSpace<N_STATES, M, P>, ts: f64, n: u32) -> Result<Self, C2dError> {
         if n == 0 {
             return Err(C2dError::BadStep);
         }
-        let model = ss.zoh(ts / f64::from(n))?.cast();
+        let model = ss.zoh(ts / f64::from(n))?;
+        // Γ_i = A^(n−1−i) B from the last sub-step backwards: Γ_(n−1) = B,
+        // Γ_(i−1) = A Γ_i; Φ = A^n. At most `n ≤ 1000` products, once.
+        let mut gamma_i = [SMatrix::<f64, N_STATES, M>::zeros(); PERIOD_MAP_SUBSTEPS];
+        let mut g = model.b;
+        let mut gamma = SMatrix::<f64, N_STATES, M>::zeros();
+        let mut phi = SMatrix::<f64, N_STATES, N_STATES>::identity();
+        for i in (0..n as usize).rev() {
+            if i < PERIOD_MAP_SUBSTEPS {
+                gamma_i[i] = g;
+            }
+            gamma += g;
+            g = model.a * g;
+            phi = model.a * phi;
+        }
         Ok(OversampledPlant {
-            plant: DiscretePlant::new(model),
+            plant: DiscretePlant::new(model.cast()),
             n,
+            phi: phi.map(T::of),
+            gamma: gamma.map(T::of),
+            gamma_i: gamma_i.map(|m| m.map(T::of)),
         })
+    }
+
+    /// Sub-steps per period.
+    #[must_use]
+    pub fn substeps(&self) -> u32 {
+        self.n
+    }
+
+    /// The sub-step model (ZOH at `T_s / n`).
+    #[must_use]
+    pub fn model(&self) -> &DiscreteStateSpace<T, N_STATES, M, P> {
+        &self.plant.model
+    }
+
+    /// The state `[θ_s, ω_s, θ_mot, ω_mot]`.
+    #[must_use]
+    pub fn x(&self) -> SVector<T, N_STATES> {
+        self.plant.x
+    }
+
+    /// Set the state.
+    pub fn set_x(&mut self, x: SVector<T, N_STATES>) {
+        self.plant.x = x;
+    }
+
+    /// `C x + D u`: the output now for the input `u`.
+    #[inline]
+    fn output(&self, u: &SVector<T, M>) -> [T; P] {
+        (self.plant.model.c * self.plant.x + self.plant.model.d * u).into()
     }
 
     /// One controller period with the input held: returns the output at the
     /// start of the period (what a sensor sampled at `k T_s` reads).
+    /// `x ← Φ x + Γ u`.
     #[inline]
     pub fn step_held(&mut self, u: &[T; M]) -> [T; P] {
-        let y = self.plant.step(u);
-        // Only the output at the start of the period is returned: the
-        // other sub-steps skip `C x + D u`.
-        for _ in 1..self.n {
-            self.plant.advance(u);
-        }
+        let u = SVector::<T, M>::from_column_slice(u);
+        let y = self.output(&u);
+        self.plant.x = self.phi * self.plant.x + self.gamma * u;
         y
     }
 
     /// One controller period with the input of sub-step `i` given by
-    /// `input(i)` (`i = 0..n`); returns the output at the start of the period.
+    /// `input(i)` (`i = 0..n`, called in order, once each); returns the
+    /// output at the start of the period. `x ← Φ x + Σ_i Γ_i u[i]` when
+    /// `n ≤` [`PERIOD_MAP_SUBSTEPS`], sub-step by sub-step above.
     #[inline]
     pub fn step_with(&mut self, mut input: impl FnMut(u32) -> [T; M]) -> [T; P] {
+        let mut y = None;
+        let x0 = self.plant.x;
+        let (c, d) = (self.plant.model.c, self.plant.model.d);
+        self.advance_with(|i| {
+            let u = input(i);
+            if i == 0 {
+                let u0 = SVector::<T, M>::from_column_slice(&u);
+                y = Some(c * x0 + d * u0);
+            }
+            u
+        });
+        // `advance_with` calls `input(0)` first, always.
+        y.map_or([T::zero(); P], Into::into)
+    }
+
+    /// [`OversampledPlant::step_with`] without forming the output (for a
+    /// caller that needs one output row, or none); returns `u[0]`.
+    #[inline]
+    pub fn advance_with(&mut self, mut input: impl FnMut(u32) -> [T; M]) -> [T; M] {
+        let n = self.n as usize;
+        let first = input(0);
+        let u0 = SVector::<T, M>::from_column_slice(&first);
+        if n > PERIOD_MAP_SUBSTEPS {
+            self.plant.advance(&first);
+            for i in 1..self.n {
+                self.plant.advance(&input(i));
+            }
+            return first;
+        }
+        let mut x = self.phi * self.plant.x;
+        x.gemv(T::one(), &self.gamma_i[0], &u0, T::one());
+        // `n ≤ PERIOD_MAP_SUBSTEPS`: a bounded loop over fixed storage.
+        for (i, g) in (1..n as u32).zip(&self.gamma_i[1..]) {
+            let u = SVector::<T, M>::from(input(i));
+            x.gemv(T::one(), g, &u, T::one());
+        }
+        self.plant.x = x;
+        first
+    }
+
+    /// [`OversampledPlant::step_with`] stepped sub-step by sub-step
+    /// (`x ← A x + B u[i]`, `n` times): the realisation used above
+    /// [`PERIOD_MAP_SUBSTEPS`] and the reference the period map is tested
+    /// against.
+    #[inline]
+    pub fn step_substeps(&mut self, mut input: impl FnMut(u32) -> [T; M]) -> [T; P] {
         let y = self.plant.step(&input(0));
         for i in 1..self.n {
             self.plant.advance(&input(i));
@@ -329,6 +463,66 @@ impl<T: Real, const M: usize, const P: usize> OversampledPlant<T, M, P> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The period map against the sub-step realisation: every
+    /// configuration, sub-step counts up to [`PERIOD_MAP_SUBSTEPS`], 10⁴
+    /// periods from random states with inputs that change at every
+    /// sub-step; and the held-input map against holding the input through
+    /// the sub-steps.
+    #[test]
+    fn period_map_matches_the_substeps() {
+        fn check<const M: usize, const P: usize>(ss: &StateSpace<N_STATES, M, P>, n: u32) {
+            let p = Params::start();
+            let mut a = OversampledPlant::<f64, M, P>::new(ss, p.ts, n).unwrap();
+            let mut s = 0x2545_F491_4F6C_DD1D_u64;
+            let mut rnd = move || {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let (mut worst, mut worst_held) = (0.0_f64, 0.0_f64);
+            for _ in 0..10_000 {
+                let x0 = SVector::<f64, N_STATES>::from_fn(|_, _| rnd());
+                let mut u = [[0.0; M]; PERIOD_MAP_SUBSTEPS];
+                for row in u.iter_mut() {
+                    for v in row.iter_mut() {
+                        *v = rnd();
+                    }
+                }
+                a.set_x(x0);
+                let (mut b, mut h, mut hb) = (a, a, a);
+                let ya = a.step_with(|i| u[i as usize]);
+                let yb = b.step_substeps(|i| u[i as usize]);
+                assert_eq!(ya, yb, "the output at the period's start is C x + D u[0]");
+                assert_eq!(h.step_held(&u[0]), hb.step_substeps(|_| u[0]));
+                worst = worst.max((a.x() - b.x()).amax() / b.x().amax().max(1.0));
+                worst_held = worst_held.max((h.x() - hb.x()).amax() / hb.x().amax().max(1.0));
+            }
+            // Both sides round: the sub-step chain once per sub-step.
+            let bound = 3e-13;
+            println!(
+                "n = {n}, {P} outputs: per-sub-step inputs {worst:.1e}, held {worst_held:.1e}"
+            );
+            assert!(worst < bound, "n = {n}: period map vs sub-steps {worst:e}");
+            assert!(
+                worst_held < bound,
+                "n = {n}: held map vs sub-steps {worst_held:e}"
+            );
+        }
+        let p = Params::start();
+        for n in [1, 2, 10, PERIOD_MAP_SUBSTEPS as u32] {
+            check(&hands_off(&p), n);
+            check(&rigid(&p), n);
+            check(&impedance(&p), n);
+        }
+        // Above the stored maps the sub-steps are stepped one by one.
+        let mut a = OversampledPlant::<f64, 3, 6>::new(&impedance(&p), p.ts, 40).unwrap();
+        let mut b = a;
+        a.step_with(|i| [f64::from(i), 0.0, 1.0]);
+        b.step_substeps(|i| [f64::from(i), 0.0, 1.0]);
+        assert_eq!(a.x(), b.x());
+    }
 
     #[test]
     fn static_gains_match_the_physics() {

@@ -19,7 +19,7 @@ use crate::driver::SplitMix64;
 #[must_use]
 pub fn quantise(x: f64, step: f64) -> f64 {
     if step > 0.0 {
-        libm::round(x / step) * step
+        crate::real::round(x / step) * step
     } else {
         x
     }

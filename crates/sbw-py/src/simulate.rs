@@ -641,11 +641,7 @@ pub fn run<T: Real + Send>(
     let mut done = 0;
     while done < periods {
         let n = defaults::CHUNK.min(periods - done);
-        py.detach(|| {
-            for _ in 0..n {
-                trace.push(&sim.step());
-            }
-        });
+        py.detach(|| trace.record(&mut sim, n, |_, _| {}));
         done += n;
         py.check_signals()?;
     }

@@ -204,6 +204,10 @@ impl Sample {
     }
 }
 
+/// Driver samples taken per call of [`Driver::sample_many`] (the default
+/// 10 sub-steps are one call).
+const DRIVER_CHUNK: usize = 16;
+
 /// The closed loop, stepped one controller period at a time.
 #[derive(Clone, Copy, Debug)]
 pub struct ClosedLoop<T: Real> {
@@ -407,37 +411,38 @@ impl<T: Real> ClosedLoop<T> {
         };
         out.m_mot_applied = applied;
 
-        let dt = self.ts / f64::from(self.world.substeps());
-        let config = self.config;
+        let n = self.world.substeps();
+        let dt = self.ts / f64::from(n);
+        let with_rate = matches!(self.config, Config::Impedance);
         let wheel_driven = !matches!(self.law, Law::Motor) && !self.muted;
         let driver = &mut self.driver;
-        let mut first = WheelInput::default();
         let before = core::mem::replace(&mut self.applied_before, applied);
         let latency = self.options.latency_substeps;
+        // The driver is sampled a chunk of sub-steps at a time
+        // (`Driver::sample_many`: the same values as one call per sub-step).
+        let mut chunk = [(0.0, 0.0); DRIVER_CHUNK];
+        let mut first = (0.0, 0.0);
         let m_arm = self.world.step_split(before, applied, latency, |i| {
-            let u = if wheel_driven {
-                let (v, r) = driver.sample(t + f64::from(i) * dt);
-                match config {
-                    Config::Impedance => WheelInput {
-                        primary: v,
-                        rate: r,
-                    },
-                    _ => WheelInput {
-                        primary: v,
-                        rate: 0.0,
-                    },
-                }
-            } else {
-                WheelInput::default()
-            };
-            if i == 0 {
-                first = u;
+            if !wheel_driven {
+                return WheelInput::default();
             }
-            u
+            let j = i as usize % DRIVER_CHUNK;
+            if j == 0 {
+                let len = (n.saturating_sub(i) as usize).min(DRIVER_CHUNK);
+                driver.sample_many(t, dt, i, &mut chunk[..len]);
+                if i == 0 {
+                    first = chunk[0];
+                }
+            }
+            let (v, r) = chunk[j];
+            WheelInput {
+                primary: v,
+                rate: if with_rate { r } else { 0.0 },
+            }
         });
         if wheel_driven {
-            out.excitation = first.primary;
-            out.excitation_rate = first.rate;
+            out.excitation = first.0;
+            out.excitation_rate = if with_rate { first.1 } else { 0.0 };
         }
         out.m_arm = m_arm;
         out

@@ -71,6 +71,44 @@ impl Trace {
     }
 }
 
+/// Periods buffered as rows before they are appended column by column.
+const BLOCK: usize = 128;
+
+impl Trace {
+    /// Step `sim` for `periods` periods and append them, calling
+    /// `each(k, &mut loop)` before period `k` (counted from 0 in this call).
+    ///
+    /// The same trace as [`Trace::push`] after each step (a test checks it),
+    /// but the periods are staged as rows of a fixed block on the stack and
+    /// appended to the columns a block at a time: one capacity check and one
+    /// length update per column per block instead of per period, and each
+    /// column written as a contiguous run.
+    pub fn record<T: Real>(
+        &mut self,
+        sim: &mut ClosedLoop<T>,
+        periods: usize,
+        mut each: impl FnMut(usize, &mut ClosedLoop<T>),
+    ) {
+        let mut t = [0.0; BLOCK];
+        let mut rows = [[0.0; N_SIGNALS]; BLOCK];
+        let mut k = 0;
+        while k < periods {
+            let n = BLOCK.min(periods - k);
+            for (j, (tj, row)) in t.iter_mut().zip(rows.iter_mut()).take(n).enumerate() {
+                each(k + j, sim);
+                let s = sim.step();
+                *tj = s.t;
+                *row = s.values();
+            }
+            self.t.extend_from_slice(&t[..n]);
+            for (c, col) in self.columns.iter_mut().enumerate() {
+                col.extend(rows[..n].iter().map(|r| r[c]));
+            }
+            k += n;
+        }
+    }
+}
+
 /// Run `periods` periods, calling `progress(done, total)` every 1000
 /// periods and `each(k, &mut loop)` before each period (to switch
 /// controllers, inject events); returns the trace.
@@ -80,15 +118,76 @@ pub fn run<T: Real>(
     mut each: impl FnMut(usize, &mut ClosedLoop<T>),
     mut progress: impl FnMut(usize, usize),
 ) -> Trace {
+    const PROGRESS: usize = 1000;
     let mut trace = Trace::with_capacity(periods);
-    for k in 0..periods {
-        each(k, sim);
-        let s = sim.step();
-        trace.push(&s);
-        if k % 1000 == 999 {
-            progress(k + 1, periods);
+    let mut done = 0;
+    while done < periods {
+        let n = PROGRESS.min(periods - done);
+        trace.record(sim, n, |k, sim| each(done + k, sim));
+        done += n;
+        if done % PROGRESS == 0 {
+            progress(done, periods);
         }
     }
     progress(periods, periods);
     trace
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{Haptic, Kind, Limits};
+    use crate::driver::Excitation;
+    use crate::params::Params;
+    use crate::plant::Config;
+    use crate::sim::{Law, Options};
+
+    /// `record` (and `run` on it) against one `push` per step, with an
+    /// event in `each`, over a length that is not a multiple of the block.
+    #[test]
+    fn record_is_push_per_step() {
+        let p = Params::start();
+        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Torque).unwrap();
+        let ex = Excitation::Noise {
+            rms: 0.05,
+            cutoff_hz: 10.0,
+        };
+        let sim0 = ClosedLoop::new(
+            &p,
+            Config::Impedance,
+            Law::Haptic(h),
+            ex,
+            3,
+            Options::default(),
+        )
+        .unwrap();
+        let n = 3 * BLOCK + 17 + 2000;
+        let event = |k: usize, sim: &mut ClosedLoop<f64>| {
+            if k == 1234 {
+                sim.force_measurement(f64::NAN, 0.0);
+            }
+        };
+        let mut a = sim0;
+        let mut want = Trace::with_capacity(n);
+        for k in 0..n {
+            event(k, &mut a);
+            want.push(&a.step());
+        }
+        let mut b = sim0;
+        let mut calls = 0;
+        let got = run(&mut b, n, event, |_, _| calls += 1);
+        // Bit for bit (the forced reading is a NaN, which `==` refuses).
+        let bits = |tr: &Trace| -> Vec<Vec<u64>> {
+            core::iter::once(&tr.t)
+                .chain(&tr.columns)
+                .map(|c| c.iter().map(|v| v.to_bits()).collect())
+                .collect()
+        };
+        assert!(
+            bits(&got) == bits(&want),
+            "record differs from push per step"
+        );
+        assert_eq!(calls, n / 1000 + 1);
+        assert!(want.columns[8].contains(&1.0), "the event latched a fault");
+    }
 }

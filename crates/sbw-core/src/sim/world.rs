@@ -33,6 +33,9 @@ pub struct WheelInput {
 }
 
 /// A plant of any configuration behind one interface.
+// The impedance variant is ~600 bytes larger (its period maps have a third
+// input column); boxing it would need a heap, which this crate does not use.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 pub enum World {
     /// `[M_ext, M_mot]` in, five outputs.
@@ -61,8 +64,8 @@ impl World {
     #[must_use]
     pub fn x(&self) -> [f64; 4] {
         let x = match self {
-            World::HandsOff(w) | World::Rigid(w) => w.plant.x,
-            World::Impedance(w) => w.plant.x,
+            World::HandsOff(w) | World::Rigid(w) => w.x(),
+            World::Impedance(w) => w.x(),
         };
         [x[0], x[1], x[2], x[3]]
     }
@@ -72,8 +75,8 @@ impl World {
     pub fn set_x(&mut self, x: [f64; 4]) {
         let v = nalgebra::SVector::<f64, 4>::from(x);
         match self {
-            World::HandsOff(w) | World::Rigid(w) => w.plant.x = v,
-            World::Impedance(w) => w.plant.x = v,
+            World::HandsOff(w) | World::Rigid(w) => w.set_x(v),
+            World::Impedance(w) => w.set_x(v),
         }
     }
 
@@ -81,8 +84,8 @@ impl World {
     #[must_use]
     pub fn substeps(&self) -> u32 {
         match self {
-            World::HandsOff(w) | World::Rigid(w) => w.n,
-            World::Impedance(w) => w.n,
+            World::HandsOff(w) | World::Rigid(w) => w.substeps(),
+            World::Impedance(w) => w.substeps(),
         }
     }
 
@@ -92,9 +95,9 @@ impl World {
     pub fn state(&self) -> PlantState {
         let (x, c_row) = match self {
             World::HandsOff(w) | World::Rigid(w) => {
-                (w.plant.x, w.plant.model.c.row(out::M_TB).into_owned())
+                (w.x(), w.model().c.row(out::M_TB).into_owned())
             }
-            World::Impedance(w) => (w.plant.x, w.plant.model.c.row(out::M_TB).into_owned()),
+            World::Impedance(w) => (w.x(), w.model().c.row(out::M_TB).into_owned()),
         };
         PlantState {
             theta_s: x[0],
@@ -128,26 +131,23 @@ impl World {
         let m = |i: u32| if i < k { m_first } else { m_rest };
         match self {
             World::HandsOff(w) => {
-                w.step_with(|i| [wheel(i).primary, m(i)]);
+                w.advance_with(|i| [wheel(i).primary, m(i)]);
                 0.0
             }
-            World::Rigid(w) => {
-                let mut m_arm = 0.0;
-                w.step_with(|i| {
-                    let u = wheel(i).primary;
-                    if i == 0 {
-                        m_arm = u;
-                    }
-                    [u, m(i)]
-                });
-                m_arm
-            }
+            World::Rigid(w) => w.advance_with(|i| [wheel(i).primary, m(i)])[0],
             World::Impedance(w) => {
-                let y = w.step_with(|i| {
+                // Only M_arm (4) is read: its row of C x + D u at the start.
+                let x0 = w.x();
+                let model = w.model();
+                let (c, d) = (
+                    model.c.row(out::M_ARM).into_owned(),
+                    model.d.row(out::M_ARM).into_owned(),
+                );
+                let u0 = w.advance_with(|i| {
                     let u = wheel(i);
                     [u.primary, u.rate, m(i)]
                 });
-                y[out::M_ARM]
+                (c * x0)[0] + (d * nalgebra::Vector3::from(u0))[0]
             }
         }
     }
