@@ -17,6 +17,7 @@
 //! ```
 
 pub mod csv;
+pub mod guard;
 pub mod mcap;
 pub mod read;
 

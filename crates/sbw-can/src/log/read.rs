@@ -5,10 +5,17 @@
 //!
 //! Damaged input is an error, never a partial result: a file that is not
 //! MCAP, an MCAP file cut short (no closing magic: the writer's `finish()`
-//! never ran, or the copy was interrupted), a chunk that does not
-//! decompress, a message that is not the JSON object of numbers the writer
-//! produces, or a CSV row with the wrong number of cells. `null` (MCAP) and
-//! `nan` (CSV) read back as NaN, the way the writers store non-finite values.
+//! never ran, or the copy was interrupted), a record whose length prefixes claim
+//! more bytes than it has, a chunk that does not decompress, a message that
+//! is not the JSON object of numbers the writer produces, or a CSV row with
+//! the wrong number of cells. `null` (MCAP) and `nan` (CSV) read back as
+//! NaN, the way the writers store non-finite values.
+//!
+//! Before the `mcap` crate sees an MCAP file, [`super::guard::check_mcap`]
+//! checks every record's length prefixes (inside chunks too, each chunk
+//! decompressed only up to its declared size): the crate allocates what a
+//! length declares, so a corrupted length would otherwise be an
+//! out-of-memory abort instead of [`ReadError::Damaged`].
 //!
 //! ```no_run
 //! use sbw_can::log::read;
@@ -114,6 +121,15 @@ pub enum ReadError {
         /// Size of the file \[bytes\].
         bytes: usize,
     },
+    /// A record's length prefix claims more bytes than the record has, or
+    /// a chunk does not decompress to its declared size (found before the
+    /// `mcap` crate parses the file).
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// Which record, where, and what is wrong.
+        error: super::guard::RecordError,
+    },
     /// The MCAP reader rejected the file.
     Mcap {
         /// The file.
@@ -169,6 +185,9 @@ impl fmt::Display for ReadError {
                  was the writer finished?)",
                 path.display()
             ),
+            ReadError::Damaged { path, error } => {
+                write!(f, "{}: corrupt MCAP file: {error}", path.display())
+            }
             ReadError::Mcap { path, message } => {
                 write!(f, "{}: corrupt MCAP file: {message}", path.display())
             }
@@ -252,6 +271,8 @@ pub fn read_mcap_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
             bytes: bytes.len(),
         });
     }
+    // Every length prefix checked before the crate allocates by it.
+    super::guard::check_mcap(bytes).map_err(|error| ReadError::Damaged { path: p(), error })?;
     let mcap_err = |e: mcap::McapError| match e {
         mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc => ReadError::Truncated {
             path: p(),
