@@ -11,7 +11,10 @@
 //! SCHED_FIFO and locked memory, and the run ends with the jitter figures;
 //! without it the virtual bus runs in simulated time, as fast as it can.
 //! Logs (`--out`) go through a preallocated ring to a logging thread, so
-//! the loop never waits on the disk.
+//! the loop never waits on the disk; that thread flushes them every
+//! `--flush-interval-ms` (default 1000) of wall-clock time, so a run
+//! killed with `kill -9` keeps all but the last interval (`sbw log recover`
+//! makes the cut-off file complete again).
 
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -101,6 +104,20 @@ pub struct RunArgs {
     /// `sbw replay`).
     #[arg(long)]
     candump: Option<PathBuf>,
+    /// Flush the logs (close the MCAP chunk) every N ms of wall-clock
+    /// time: a run killed with `kill -9` loses at most the last interval
+    /// (`sbw log recover` repairs the file).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 1000.0,
+        allow_negative_numbers = true
+    )]
+    flush_interval_ms: f64,
+    /// Also `fsync` the log at every flush (survives a power cut; each
+    /// flush then waits for the disk, on the logging thread).
+    #[arg(long)]
+    fsync: bool,
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
@@ -380,10 +397,28 @@ fn log_frames<B: CanBus>(
     }
 }
 
+/// The longest `--flush-interval-ms` \[ms\] (one hour).
+pub const MAX_FLUSH_INTERVAL_MS: f64 = 3_600_000.0;
+
+/// `--flush-interval-ms N`: a finite number of milliseconds in
+/// (0, [`MAX_FLUSH_INTERVAL_MS`]].
+pub fn flush_interval(ms: f64) -> Result<Duration, Error> {
+    if ms.is_finite() && ms > 0.0 && ms <= MAX_FLUSH_INTERVAL_MS {
+        Ok(Duration::from_secs_f64(ms * 1e-3))
+    } else {
+        Err(format!(
+            "--flush-interval-ms must be a number of milliseconds in (0, {MAX_FLUSH_INTERVAL_MS}], got {ms}"
+        )
+        .into())
+    }
+}
+
 fn logger(
     out: Option<&Path>,
     candump: Option<(&Path, &str)>,
     meta: &[(&str, String)],
+    flush: Duration,
+    fsync: bool,
 ) -> Result<Option<(sbw::can::logger::LogSender, Logger)>, Error> {
     if out.is_none() && candump.is_none() {
         return Ok(None);
@@ -394,7 +429,9 @@ fn logger(
         }
     }
     let chans = channels();
-    let mut cfg = LoggerConfig::new(&chans);
+    let mut cfg = LoggerConfig::new(&chans)
+        .flush_interval(Some(flush))
+        .fsync(fsync);
     if let Some(path) = out {
         cfg = cfg.mcap(path);
     }
@@ -413,6 +450,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     if !(args.duration > 0.0 && args.duration <= 86_400.0) {
         return Err(format!("--duration must be in (0, 86400] s, got {}", args.duration).into());
     }
+    let flush = flush_interval(args.flush_interval_ms)?;
     let bus = parse_bus(&args.bus)?;
     let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
     let kind = args.controller.kind();
@@ -433,6 +471,8 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         args.out.as_deref(),
         args.candump.as_deref().map(|p| (p, iface.as_str())),
         &meta,
+        flush,
+        args.fsync,
     )?;
     let mut st = RunStats::default();
     match bus {

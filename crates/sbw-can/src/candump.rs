@@ -313,6 +313,11 @@ impl<W: Write> CandumpWriter<W> {
         self.out.write_all(self.buf.as_bytes())
     }
 
+    /// Flush the inner writer: the lines written so far reach it.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
     /// Flush and return the inner writer.
     pub fn finish(mut self) -> io::Result<W> {
         self.out.flush()?;

@@ -10,6 +10,21 @@
 //! left, writes the MCAP summary and returns the counts, including every
 //! loss.
 //!
+//! # Crash safety
+//!
+//! Every [`LoggerConfig::flush_interval`] (default 1 s) of wall-clock time
+//! in which something was written, the logger thread closes the MCAP
+//! chunk and flushes the files ([`Log::flush`]): a run killed with
+//! `kill -9` loses at most the records of the last interval (plus any
+//! still waiting in the ring), and `sbw log recover` turns the rest into
+//! a complete file. Wall-clock rather than log time, so that a loop that
+//! hangs (and is then killed) still gets its last records out, and a run
+//! in simulated time does not flush a hundred times a second; in such a
+//! run an interval of wall time holds many seconds of log time. The
+//! flushing happens on the logger thread only: the loop's side is
+//! unchanged. With [`LoggerConfig::fsync`] each flush also waits for the
+//! disk (survives a power cut, costs milliseconds per flush).
+//!
 //! # Topics
 //!
 //! | topic | fields |
@@ -44,10 +59,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
-use std::time::{Duration, SystemTime};
+use std::time::{Duration, Instant, SystemTime};
 
 use crate::candump::{CandumpWriter, Direction};
-use crate::log::{Channel, Log, LogError};
+use crate::log::{Channel, Log, LogError, LogOptions};
 use crate::ring::{self, Consumer, Producer};
 use crate::CanFrame;
 
@@ -109,11 +124,20 @@ pub struct LoggerConfig {
     /// The wall-clock time of clock time zero, for candump timestamps
     /// (`None`: clock time is written as is, from 0 s).
     pub wall_clock_origin: Option<SystemTime>,
+    /// Flush the files (close the MCAP chunk) this often, in wall-clock
+    /// time, while records arrive (default 1 s; `None`: only at the end).
+    pub flush_interval: Option<Duration>,
+    /// `fsync` the MCAP / CSV log at every flush (default off; see the
+    /// module docs; the candump file is flushed, not synced).
+    pub fsync: bool,
 }
 
 impl LoggerConfig {
     /// Default capacity.
     pub const DEFAULT_CAPACITY: usize = 16_384;
+
+    /// Default [`flush_interval`](Self::flush_interval).
+    pub const DEFAULT_FLUSH_INTERVAL: Duration = Duration::from_secs(1);
 
     /// Log `signals` (plus the frames), with no output file yet.
     #[must_use]
@@ -126,7 +150,23 @@ impl LoggerConfig {
             capacity: Self::DEFAULT_CAPACITY,
             poll: Duration::from_millis(2),
             wall_clock_origin: None,
+            flush_interval: Some(Self::DEFAULT_FLUSH_INTERVAL),
+            fsync: false,
         }
+    }
+
+    /// Flush this often (`None`: only when the logger finishes).
+    #[must_use]
+    pub fn flush_interval(mut self, every: Option<Duration>) -> Self {
+        self.flush_interval = every;
+        self
+    }
+
+    /// `fsync` the files at every flush.
+    #[must_use]
+    pub fn fsync(mut self, fsync: bool) -> Self {
+        self.fsync = fsync;
+        self
     }
 
     /// Write frames and signals to `path` (`.mcap` or `.csv`).
@@ -303,6 +343,12 @@ pub struct LoggerStats {
     pub time_raised: u64,
     /// The most records that waited in the ring at once.
     pub high_water: usize,
+    /// Periodic flushes done (the final one of `finish` not counted).
+    pub flushes: u64,
+    /// The longest flush, on the logger thread.
+    pub flush_max: Duration,
+    /// All flushes together.
+    pub flush_total: Duration,
 }
 
 impl fmt::Display for LoggerStats {
@@ -315,6 +361,15 @@ impl fmt::Display for LoggerStats {
         )?;
         if self.time_raised > 0 {
             write!(f, ", {} out-of-order times raised", self.time_raised)?;
+        }
+        if self.flushes > 0 {
+            write!(
+                f,
+                ", {} flushes (longest {:.2} ms, mean {:.2} ms)",
+                self.flushes,
+                self.flush_max.as_secs_f64() * 1e3,
+                self.flush_total.as_secs_f64() * 1e3 / self.flushes as f64
+            )?;
         }
         Ok(())
     }
@@ -400,6 +455,25 @@ impl Sink {
         Ok(())
     }
 
+    /// Make what was written so far survive the process (module docs).
+    fn flush(&mut self) -> Result<(), LoggerError> {
+        let start = Instant::now();
+        if let Some(log) = &mut self.log {
+            log.flush()?;
+        }
+        if let Some((path, w)) = &mut self.candump {
+            w.flush().map_err(|source| LoggerError::Candump {
+                path: path.clone(),
+                source,
+            })?;
+        }
+        let took = start.elapsed();
+        self.stats.flushes += 1;
+        self.stats.flush_max = self.stats.flush_max.max(took);
+        self.stats.flush_total += took;
+        Ok(())
+    }
+
     fn finish(self) -> Result<LoggerStats, LoggerError> {
         if let Some(log) = self.log {
             log.finish()?;
@@ -412,10 +486,13 @@ impl Sink {
     }
 }
 
-fn drain(ring: &mut Consumer<Record>, sink: &mut Sink) -> Result<usize, LoggerError> {
+/// Write up to `limit` records from the ring (bounded, so that a producer
+/// as fast as the logger cannot keep it from its flushes).
+fn drain(ring: &mut Consumer<Record>, sink: &mut Sink, limit: usize) -> Result<usize, LoggerError> {
     sink.stats.high_water = sink.stats.high_water.max(ring.len());
     let mut n = 0;
-    while let Some(r) = ring.pop() {
+    while n < limit {
+        let Some(r) = ring.pop() else { break };
         sink.write(&r)?;
         n += 1;
     }
@@ -443,8 +520,11 @@ impl Logger {
             .iter()
             .map(|(k, v)| (k.as_str(), v.clone()))
             .collect();
+        let options = LogOptions {
+            fsync: config.fsync,
+        };
         let log = match &config.log {
-            Some(p) => Some(Log::create(p, &channels, &meta)?),
+            Some(p) => Some(Log::create_with(p, &channels, &meta, options)?),
             None => None,
         };
         let candump = match &config.candump {
@@ -480,21 +560,34 @@ impl Logger {
         let stop = Arc::new(AtomicBool::new(false));
         let stop_flag = Arc::clone(&stop);
         let poll = config.poll;
+        let flush_every = config.flush_interval;
+        let batch = config.capacity.max(1);
         let thread = std::thread::Builder::new()
             .name("sbw-logger".into())
             .spawn(move || {
                 let result = (|| {
+                    let mut last_flush = Instant::now();
+                    let mut unflushed = false;
                     loop {
                         // Read the flag before draining: whatever was pushed
                         // before `finish` set it is drained by this pass.
                         let stopping = stop_flag.load(Ordering::Acquire);
-                        let n = drain(&mut consumer, &mut sink)?;
+                        let limit = if stopping { usize::MAX } else { batch };
+                        let n = drain(&mut consumer, &mut sink, limit)?;
                         if stopping {
                             break;
                         }
+                        unflushed |= n > 0;
+                        if let Some(every) = flush_every {
+                            if unflushed && last_flush.elapsed() >= every {
+                                sink.flush()?;
+                                last_flush = Instant::now();
+                                unflushed = false;
+                            }
+                        }
                         if n == 0 {
                             if !consumer.producer_alive() {
-                                drain(&mut consumer, &mut sink)?;
+                                drain(&mut consumer, &mut sink, usize::MAX)?;
                                 break;
                             }
                             std::thread::sleep(poll);

@@ -6,7 +6,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use super::{check_write, Channel, LogError};
+use super::{check_write, Channel, LogError, LogOptions};
 
 /// A CSV log being written.
 pub struct CsvLog {
@@ -17,6 +17,7 @@ pub struct CsvLog {
     row: Vec<Option<f64>>,
     row_t: Option<f64>,
     last_t: f64,
+    fsync: bool,
 }
 
 impl CsvLog {
@@ -25,6 +26,16 @@ impl CsvLog {
         path: &Path,
         channels: &[Channel],
         metadata: &[(&str, String)],
+    ) -> Result<Self, LogError> {
+        Self::create_with(path, channels, metadata, LogOptions::default())
+    }
+
+    /// [`create`](Self::create) with options.
+    pub fn create_with(
+        path: &Path,
+        channels: &[Channel],
+        metadata: &[(&str, String)],
+        options: LogOptions,
     ) -> Result<Self, LogError> {
         let io = |source| LogError::Io {
             path: path.to_path_buf(),
@@ -54,6 +65,7 @@ impl CsvLog {
             row: vec![None; header.len() - 1],
             row_t: None,
             last_t: 0.0,
+            fsync: options.fsync,
         })
     }
 
@@ -89,12 +101,24 @@ impl CsvLog {
         Ok(())
     }
 
+    /// Hand the complete rows to the operating system (and the disk with
+    /// [`LogOptions::fsync`]). The row of the latest time stays in memory:
+    /// more channels may still be written at that time.
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        let io = |source| LogError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        self.out.flush().map_err(io)?;
+        if self.fsync {
+            self.out.get_ref().sync_data().map_err(io)?;
+        }
+        Ok(())
+    }
+
     /// Write the last row and close the file.
     pub fn finish(mut self) -> Result<(), LogError> {
         self.flush_row()?;
-        self.out.flush().map_err(|source| LogError::Io {
-            path: self.path.clone(),
-            source,
-        })
+        self.flush()
     }
 }

@@ -1,18 +1,78 @@
 //! MCAP writer: one JSON-schema channel per [`Channel`], zstd-compressed
 //! chunks, a metadata record `sbw` with the run's parameters.
+//!
+//! # Crash safety
+//!
+//! Chunks are compressed in memory (the writer never seeks back into the
+//! file, `mcap::WriteOptions::disable_seeking`) and reach the file only
+//! whole, so the file on disk is always a run of complete records, except
+//! when the process dies inside a `write` call. [`McapLog::flush`] closes
+//! the current chunk and hands everything to the operating system
+//! (`mcap::Writer::flush`, then the `BufWriter`), and, with
+//! [`LogOptions::fsync`], to the disk (`fsync`). A log killed between two
+//! flushes (`kill -9`, a panic that aborts, an out-of-memory kill) then
+//! lacks only what came after the last flush and its summary; `sbw log
+//! recover` (`sbw_can::log::recover`) rewrites it as a complete file. Without
+//! `fsync` the data survives the process but not a power cut before the
+//! kernel writes it back (typically within 30 s on Linux); with it each
+//! flush waits for the disk (milliseconds on an SSD, far more on an SD
+//! card), on the logging thread only.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-use super::{check_write, Channel, LogError};
+use super::{check_write, Channel, LogError, LogOptions};
+
+/// The file under the MCAP writer: buffered, and a `Seek` that only
+/// reports its position (the writer runs with `disable_seeking`, so it
+/// asks for the position but never moves it). `flush` empties the buffer
+/// and, if asked, `fsync`s.
+struct LogFile {
+    out: BufWriter<File>,
+    pos: u64,
+    fsync: bool,
+}
+
+impl Write for LogFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.out.write(buf)?;
+        self.pos += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()?;
+        if self.fsync {
+            self.out.get_ref().sync_data()?;
+        }
+        Ok(())
+    }
+}
+
+impl Seek for LogFile {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        match pos {
+            SeekFrom::Current(0) | SeekFrom::End(0) => Ok(self.pos),
+            SeekFrom::Start(p) if p == self.pos => Ok(self.pos),
+            _ => Err(io::Error::new(
+                io::ErrorKind::Unsupported,
+                "the MCAP log is written without seeking",
+            )),
+        }
+    }
+
+    fn stream_position(&mut self) -> io::Result<u64> {
+        Ok(self.pos)
+    }
+}
 
 /// An MCAP log being written.
 pub struct McapLog {
     path: PathBuf,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<LogFile>,
     channels: Vec<Channel>,
     ids: Vec<u16>,
     sequence: u32,
@@ -34,21 +94,41 @@ fn mcap_err(path: &Path, e: mcap::McapError) -> LogError {
 }
 
 impl McapLog {
-    /// Create the file and declare the channels and metadata.
+    /// Create the file and declare the channels and metadata (with the
+    /// default [`LogOptions`]).
     pub fn create(
         path: &Path,
         channels: &[Channel],
         metadata: &[(&str, String)],
     ) -> Result<Self, LogError> {
+        Self::create_with(path, channels, metadata, LogOptions::default())
+    }
+
+    /// Create the file and declare the channels and metadata, then
+    /// [`flush`](Self::flush) so that even a log killed at once has its
+    /// header, schemas, channels and metadata on disk.
+    pub fn create_with(
+        path: &Path,
+        channels: &[Channel],
+        metadata: &[(&str, String)],
+        options: LogOptions,
+    ) -> Result<Self, LogError> {
         let file = File::create(path).map_err(|source| LogError::Io {
             path: path.to_path_buf(),
             source,
         })?;
+        let out = LogFile {
+            out: BufWriter::new(file),
+            pos: 0,
+            fsync: options.fsync,
+        };
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .profile("")
             .library(concat!("sbw ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
+            // Chunks are built in memory and written whole (module docs).
+            .disable_seeking(true)
+            .create(out)
             .map_err(|e| mcap_err(path, e))?;
         let mut ids = Vec::with_capacity(channels.len());
         for ch in channels {
@@ -74,7 +154,7 @@ impl McapLog {
         writer
             .write_metadata(&meta)
             .map_err(|e| mcap_err(path, e))?;
-        Ok(McapLog {
+        let mut log = McapLog {
             path: path.to_path_buf(),
             writer,
             channels: channels.to_vec(),
@@ -82,7 +162,17 @@ impl McapLog {
             sequence: 0,
             last_t: 0.0,
             buf: String::with_capacity(256),
-        })
+        };
+        log.flush()?;
+        Ok(log)
+    }
+
+    /// Close the current chunk and hand the file's buffered bytes to the
+    /// operating system (and, with [`LogOptions::fsync`], to the disk):
+    /// what was written so far survives the process being killed (module
+    /// docs). Costs a chunk boundary (a little compression) per call.
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        self.writer.flush().map_err(|e| mcap_err(&self.path, e))
     }
 
     /// Record one message (see [`super::Log::write`]).
@@ -116,14 +206,21 @@ impl McapLog {
             .map_err(|e| mcap_err(&self.path, e))
     }
 
-    /// Write the summary and index and close the file.
+    /// Write the summary and index and close the file (`fsync`ed with
+    /// [`LogOptions::fsync`]).
     pub fn finish(mut self) -> Result<(), LogError> {
         self.writer.finish().map_err(|e| mcap_err(&self.path, e))?;
-        let inner = self.writer.into_inner();
-        inner.into_inner().map_err(|e| LogError::Io {
+        let LogFile { out, fsync, .. } = self.writer.into_inner();
+        let file = out.into_inner().map_err(|e| LogError::Io {
             path: self.path.clone(),
             source: e.into_error(),
         })?;
+        if fsync {
+            file.sync_all().map_err(|source| LogError::Io {
+                path: self.path.clone(),
+                source,
+            })?;
+        }
         Ok(())
     }
 }

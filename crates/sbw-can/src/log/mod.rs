@@ -132,6 +132,15 @@ impl std::error::Error for LogError {
     }
 }
 
+/// How a log is written.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LogOptions {
+    /// `fsync` the file at every [`Log::flush`] and at the end (default
+    /// off: a flushed log survives the process being killed, not a power
+    /// cut; see [`mcap`] for the trade-off).
+    pub fsync: bool,
+}
+
 /// A log in either format, chosen by the file extension.
 pub enum Log {
     /// MCAP.
@@ -149,13 +158,35 @@ impl Log {
         channels: &[Channel],
         metadata: &[(&str, String)],
     ) -> Result<Self, LogError> {
+        Self::create_with(path, channels, metadata, LogOptions::default())
+    }
+
+    /// [`create`](Self::create) with options.
+    pub fn create_with(
+        path: impl AsRef<Path>,
+        channels: &[Channel],
+        metadata: &[(&str, String)],
+        options: LogOptions,
+    ) -> Result<Self, LogError> {
         let path = path.as_ref();
         match path.extension().and_then(|e| e.to_str()) {
-            Some("mcap") => Ok(Log::Mcap(Box::new(mcap::McapLog::create(
-                path, channels, metadata,
+            Some("mcap") => Ok(Log::Mcap(Box::new(mcap::McapLog::create_with(
+                path, channels, metadata, options,
             )?))),
-            Some("csv") => Ok(Log::Csv(csv::CsvLog::create(path, channels, metadata)?)),
+            Some("csv") => Ok(Log::Csv(csv::CsvLog::create_with(
+                path, channels, metadata, options,
+            )?)),
             _ => Err(LogError::UnknownFormat(path.to_path_buf())),
+        }
+    }
+
+    /// Make what was written so far survive the process being killed: for
+    /// MCAP, close the current chunk and flush the file
+    /// ([`mcap::McapLog::flush`]); for CSV, flush the complete rows.
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        match self {
+            Log::Mcap(l) => l.flush(),
+            Log::Csv(l) => l.flush(),
         }
     }
 
