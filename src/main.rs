@@ -42,6 +42,9 @@ enum Command {
     Run(cli::run::RunArgs),
     /// The simulated rig (plant, drive, torque sensor) on a SocketCAN bus.
     VirtualWheel(cli::run::VirtualWheelArgs),
+    /// Log tools: `sbw log recover FILE` repairs a cut-off MCAP log.
+    #[command(subcommand)]
+    Log(cli::log::LogCommand),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +53,7 @@ fn main() -> ExitCode {
         Command::Analyze(a) => cli::analyze::run(&a),
         Command::Demo(a) => cli::demo::run(&a),
         Command::Identify(a) => cli::identify::run(&a),
+        Command::Log(c) => cli::log::run(&c),
         Command::Params(c) => cli::params::run(&c),
         Command::Replay(a) => cli::replay::run(&a),
         Command::Run(a) => cli::run::run(&a),

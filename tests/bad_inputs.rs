@@ -119,6 +119,30 @@ fn rows() -> Vec<Row> {
         b"(1.000000) can0 211#0011\nnot a candump line\n",
     );
     let short_frame = file("short.log", b"(1.000000) can0 211#001122\n");
+    // For `sbw log recover`: an empty file, the first bytes of a log (cut
+    // inside its Header record), and a log cut in half whose middle chunk
+    // fails its CRC (its uncompressed CRC field changed).
+    let empty = file("empty.mcap", b"");
+    let header_cut = file("header-cut.mcap", &bytes[..12]);
+    let mut chunks = Vec::new();
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if bytes[at] == 0x06 {
+            chunks.push(at);
+        }
+        at += 9 + len;
+    }
+    let mut bad_crc = bytes[..bytes.len() / 2].to_vec();
+    let victim = chunks[chunks.len() / 4];
+    // Chunk body: start and end time, uncompressed size, then the CRC.
+    bad_crc[victim + 9 + 24] ^= 0xFF;
+    let bad_crc = file("bad-crc.mcap", &bad_crc);
+    let oom = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/sbw-can/tests/data/fuzz/log_reader-oom-4gib-metadata.mcap")
+        .to_str()
+        .unwrap()
+        .to_string();
     let log = log.to_str().unwrap().to_string();
     let r = |area, wrong, args: Vec<String>, code, says| Row {
         area,
@@ -217,6 +241,27 @@ fn rows() -> Vec<Row> {
             s(&["run", "--motor", "odrive", "--node-id", "64"]),
             1,
             "--node-id 64",
+        ),
+        r(
+            "CLI argument",
+            "run: zero flush interval",
+            s(&["run", "--flush-interval-ms", "0"]),
+            1,
+            "--flush-interval-ms must be a number of milliseconds in (0, 3600000]",
+        ),
+        r(
+            "CLI argument",
+            "run: non-finite flush interval",
+            s(&["run", "--flush-interval-ms", "nan"]),
+            1,
+            "got NaN",
+        ),
+        r(
+            "CLI argument",
+            "run: negative flush interval",
+            s(&["run", "--flush-interval-ms", "-100"]),
+            1,
+            "got -100",
         ),
         r(
             "network",
@@ -321,6 +366,61 @@ fn rows() -> Vec<Row> {
             1,
             "good.mcap",
         ),
+        r(
+            "log file",
+            "a record length claiming 4 GB (fuzz find)",
+            s(&["identify", "--test", "passive", "--log", &oom]),
+            1,
+            "corrupt MCAP file: Metadata record at byte",
+        ),
+        r(
+            "log file",
+            "recover: file does not exist",
+            s(&["log", "recover", "/nonexistent.mcap"]),
+            1,
+            "/nonexistent.mcap: cannot read",
+        ),
+        r(
+            "log file",
+            "recover: empty file",
+            s(&["log", "recover", &empty]),
+            1,
+            "empty file: nothing to recover",
+        ),
+        r(
+            "log file",
+            "recover: not an MCAP file",
+            s(&["log", "recover", &not_mcap]),
+            1,
+            "not an MCAP file (it does not start with the MCAP magic bytes)",
+        ),
+        r(
+            "log file",
+            "recover: cut off inside its Header record",
+            s(&["log", "recover", &header_cut]),
+            1,
+            "without a complete Header record",
+        ),
+        r(
+            "log file",
+            "recover: --out is the input",
+            s(&["log", "recover", &truncated, "--out", &truncated]),
+            1,
+            "the output is the input",
+        ),
+        r(
+            "log file",
+            "recover: a damaged chunk before the cut",
+            s(&[
+                "log",
+                "recover",
+                &bad_crc,
+                "--out",
+                &file("bad-crc-fixed.mcap", b""),
+            ]),
+            0,
+            "stopped at a damaged record (Chunk record at byte",
+        ),
         r("CAN log", "CAN FD frame", s(&["replay", &fd]), 1, "line 1"),
         r(
             "CAN log",
@@ -388,17 +488,26 @@ fn every_bad_input_gives_a_clear_message_and_exit_code() {
             .map(str::trim)
             .filter(|l| !l.is_empty())
             .collect();
-        let msg = whole.join(" ⏎ ").replace(
-            &format!("{}{}", dir.display(), std::path::MAIN_SEPARATOR),
-            "",
-        );
+        // So are the repository's own files (the fuzz inputs).
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let msg = whole
+            .join(" ⏎ ")
+            .replace(
+                &format!("{}{}", dir.display(), std::path::MAIN_SEPARATOR),
+                "",
+            )
+            .replace(
+                &format!("{}{}", repo.display(), std::path::MAIN_SEPARATOR),
+                "",
+            );
         println!("{:<15} | {:<40} | {code} | {msg}", row.area, row.wrong);
         let args: Vec<String> = row
             .args
             .iter()
             .map(|a| {
-                Path::new(a)
-                    .strip_prefix(&dir)
+                let p = Path::new(a);
+                p.strip_prefix(&dir)
+                    .or_else(|_| p.strip_prefix(repo))
                     .map_or(a.clone(), |p| p.display().to_string())
             })
             .collect();

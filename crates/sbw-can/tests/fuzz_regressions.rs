@@ -6,7 +6,8 @@
 //! record field of its declared length — gigabytes, a string of the `sbw`
 //! Metadata record in both — before it checked that the bytes are there:
 //! an out-of-memory abort instead of an error. The reader now checks every
-//! length prefix first (`sbw_can::log::guard`): each log is refused with an error naming the record, and no
+//! length prefix first (`sbw_can::log::guard`), and so does `sbw log
+//! recover`: each log is refused with an error naming the record, and no
 //! allocation comes near the declared size (a counting allocator records
 //! the largest one; on Linux an unguarded multi-gigabyte allocation may
 //! well succeed lazily, so the error alone would not show the guard
@@ -18,6 +19,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sbw_can::log::read::{read_mcap_bytes, ReadError};
+use sbw_can::log::recover::{recover_from, End};
 
 struct Largest;
 
@@ -60,6 +62,19 @@ fn refused(name: &str, record: &str) {
         e.to_string().contains("corrupt MCAP file") && error.message.contains("claims"),
         "{e}"
     );
+    // The recovery reads the same file front to back: it keeps what comes
+    // before the damaged record and stops there.
+    let (r, _) = recover_from(
+        bytes.as_slice(),
+        bytes.len() as u64,
+        std::io::Cursor::new(Vec::new()),
+    )
+    .unwrap();
+    let End::Damaged(d) = &r.end else {
+        panic!("{name}: {}", r.end)
+    };
+    assert_eq!(d.record, error.record, "{d}");
+    assert!(r.kept_bytes < bytes.len() as u64);
     let largest = LARGEST.load(Ordering::Relaxed);
     assert!(largest < BOUND, "{name}: an allocation of {largest} bytes");
     println!("{name}: {e}; largest allocation so far {largest} bytes");

@@ -215,3 +215,46 @@ fn logger_errors_name_the_file() {
     let e = Logger::spawn(LoggerConfig::new(&WIDE)).err().unwrap();
     assert!(e.to_string().contains("/wide"), "{e}");
 }
+
+/// While the logger runs, its file on disk holds every record older than a
+/// flush interval (what a `kill -9` would leave): recoverable, with all of
+/// them, before `finish` writes the summary; with flushing off, nothing
+/// after the header is on disk until the end.
+#[test]
+fn the_logger_flushes_every_interval_while_running() {
+    use sbw_can::log::recover::recover_from;
+    let d = dir();
+    for (name, every) in [
+        ("flushed.mcap", Some(Duration::from_millis(20))),
+        ("unflushed.mcap", None),
+    ] {
+        let path = d.join(name);
+        let config = LoggerConfig::new(&SIGNALS)
+            .mcap(&path)
+            .flush_interval(every);
+        let (mut tx, logger) = Logger::spawn(config).unwrap();
+        for k in 0..300u32 {
+            let t = Duration::from_millis(u64::from(k));
+            assert!(tx.signal(t, 0, &[f64::from(k), 0.0]));
+        }
+        // A few intervals and logger polls; then one more record, so the
+        // logger wakes with something to flush.
+        std::thread::sleep(Duration::from_millis(150));
+        assert!(tx.signal(Duration::from_millis(300), 0, &[0.0, 0.0]));
+        std::thread::sleep(Duration::from_millis(150));
+        let live = std::fs::read(&path).unwrap();
+        let (r, _) = recover_from(
+            live.as_slice(),
+            live.len() as u64,
+            std::io::Cursor::new(Vec::new()),
+        )
+        .unwrap();
+        let want = if every.is_some() { 301 } else { 0 };
+        assert_eq!(r.messages_on("/measurement"), want, "{name}: {r}");
+        assert_eq!(r.dropped_bytes(), 0, "{name}: {r}");
+        let stats = logger.finish().unwrap();
+        assert_eq!(stats.flushes > 0, every.is_some(), "{name}: {stats}");
+        let done = sbw_can::log::read::read(&path).unwrap();
+        assert_eq!(done.topic("/measurement").unwrap().t.len(), 301, "{name}");
+    }
+}

@@ -20,6 +20,7 @@ pub mod csv;
 pub mod guard;
 pub mod mcap;
 pub mod read;
+pub mod recover;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -5,7 +5,8 @@
 //!
 //! Damaged input is an error, never a partial result: a file that is not
 //! MCAP, an MCAP file cut short (no closing magic: the writer's `finish()`
-//! never ran, or the copy was interrupted), a record whose length prefixes claim
+//! never ran, or the copy was interrupted — `sbw log recover` rewrites such
+//! a file, see [`super::recover`]), a record whose length prefixes claim
 //! more bytes than it has, a chunk that does not decompress, a message that
 //! is not the JSON object of numbers the writer produces, or a CSV row with
 //! the wrong number of cells. `null` (MCAP) and `nan` (CSV) read back as
