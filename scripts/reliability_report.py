@@ -8,6 +8,7 @@ Inputs (all optional; a missing one is reported as not run):
   target/reliability/soak_long.json        one-hour soak (--ignored)
   target/reliability/fuzz-<target>.json    scripts/fuzz.sh
   target/reliability/bad_inputs.json       tests/bad_inputs.rs
+  target/reliability/crash_log.json        tests/crash_log.rs
   target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix.rs
 
     python3 scripts/reliability_report.py [--out docs/reliability.md]
@@ -93,12 +94,18 @@ def main():
             out.append(f"| {r['target']} | {r['runs_requested']:,} | {r['runs']:,} | {float(r['wall_seconds']):.0f} | "
                        f"{res} | {r['coverage']} | {r['corpus']} |")
         out.append("")
-    out.append("Found so far (`log_reader`): two corrupted MCAP logs make the `mcap` crate (0.26) allocate a "
-               "record field of its declared size — 3 GiB inside a chunk, 4 GB in a Metadata string map — "
-               "before checking that the bytes exist: an out-of-memory abort, not an error. The decoders, the "
-               "E2E receiver and the parameter loader have no finding. Both inputs are kept as ignored "
-               "regression tests in `crates/sbw-can/tests/fuzz_regressions.rs`; the guard (checking record "
-               "lengths before the crate parses them) is not written yet.\n")
+    out.append("Found so far (`log_reader`): two corrupted MCAP logs made the `mcap` crate (0.26) allocate a "
+               "record field of its declared size — a 3 GiB name and a 4 GB map key, both in the `sbw` Metadata "
+               "record (the first was at first described as a chunk's) — before checking that the bytes exist: "
+               "an out-of-memory abort, not an error. **Fixed**: "
+               "`sbw_can::log::guard` checks every length prefix of every record (top level and inside "
+               "chunks, each chunk decompressed only up to its declared size, at most 256 MiB) before the "
+               "crate parses it, for the log reader and for `sbw log recover`; both inputs are regression "
+               "tests in `crates/sbw-can/tests/fuzz_regressions.rs` (refused with an error naming the record "
+               "and its offset, the largest allocation asserted below 8 MiB), with a unit test per record "
+               "kind with a lying length. The fuzz figures above predate the guard where their date is "
+               "older; re-run `scripts/fuzz.sh` to confirm. The decoders, the E2E receiver and the parameter "
+               "loader have no finding.\n")
 
     out.append("## 3. Fault reactions (hardware-in-the-loop on the virtual bus)\n")
     fr = ROOT / "target" / "tmp" / "fault_reactions.md"
@@ -117,8 +124,29 @@ def main():
     soak(out, load("soak_long.json"), "One hour per controller (`--ignored`, release)")
 
     out.append("## 5. Crash-safe logs\n")
-    out.append("Not done yet: `sbw run` writes MCAP through the logging thread and finishes the file on a normal "
-               "end; a `kill -9` leaves a file without its summary (the reader refuses it as truncated).\n")
+    out.append("`sbw run` writes MCAP through the logging thread, which closes the chunk and flushes the file "
+               "every `--flush-interval-ms` (default 1000) of wall-clock time; chunks are built in memory and "
+               "written whole, so a `kill -9` leaves complete records up to the last flush and no summary. "
+               "`sbw log recover FILE` reads such a file front to back (no seeking, every length checked) and "
+               "writes a complete one. No `fsync` by default (`--fsync`): a flushed log survives the process, "
+               "not a power cut.\n")
+    cl = load("crash_log.json")
+    if cl is None:
+        out.append("Kill test not run (`cargo test --test crash_log`).\n")
+    else:
+        out.append("`tests/crash_log.rs`: `sbw run --realtime` (1 kHz) killed with SIGKILL after several flushes, "
+                   "then `sbw log recover`; the recovered file read back with one message per period and every "
+                   "channel (asserted), and the killed file cut at "
+                   f"{cl['cuts']} offsets, each recovered to whole chunks only "
+                   "(`tests/python/test_crash_log.py` reads the killed file with the Python `mcap` "
+                   "StreamReader and the recovered one with `make_reader`: the same messages).\n")
+        out.append("| flush interval [ms] | ran [s] | periods recovered | lost [ms] | messages recovered | "
+                   "file [bytes] | trailing bytes dropped | longest flush [ms] |")
+        out.append("|---|---|---|---|---|---|---|---|")
+        out.append(f"| {cl['flush_interval_ms']} | {cl['ran_s']:.3f} | {cl['periods']:,} | {cl['lost_ms']:.0f} | "
+                   f"{cl['messages']:,} | {cl['file_bytes']:,} | {cl['dropped_bytes']:,} | "
+                   f"{cl['flush_max_ms']:.2f} (mean {cl['flush_mean_ms']:.2f}, {cl['flushes_in_3_s']} in a 3 s run) |")
+        out.append("")
 
     out.append("## 6. Bad-input catalogue\n")
     bi = load("bad_inputs.json")
