@@ -140,10 +140,14 @@ def main():
                    f"{cl['cuts']} offsets, each recovered to whole chunks only "
                    "(`tests/python/test_crash_log.py` reads the killed file with the Python `mcap` "
                    "StreamReader and the recovered one with `make_reader`: the same messages).\n")
-        out.append("| flush interval [ms] | ran [s] | periods recovered | lost [ms] | messages recovered | "
-                   "file [bytes] | trailing bytes dropped | longest flush [ms] |")
-        out.append("|---|---|---|---|---|---|---|---|")
-        out.append(f"| {cl['flush_interval_ms']} | {cl['ran_s']:.3f} | {cl['periods']:,} | {cl['lost_ms']:.0f} | "
+        out.append("The kill comes 70 % of an interval after a flush was seen. *Lost* is how far the recovered log "
+                   "ends behind the wall clock at the kill, less the start offset (the least lag of the file behind "
+                   "the wall clock at the flushes seen: bring-up and the runtime's start).\n")
+        out.append("| flush interval [ms] | ran [s] | periods recovered | start offset [ms] | lost at the kill [ms] | "
+                   "messages recovered | file [bytes] | trailing bytes dropped | longest flush [ms] |")
+        out.append("|---|---|---|---|---|---|---|---|---|")
+        out.append(f"| {cl['flush_interval_ms']} | {cl['ran_s']:.3f} | {cl['periods']:,} | "
+                   f"{cl['start_offset_ms']:.0f} | {cl['lost_ms']:.0f} | "
                    f"{cl['messages']:,} | {cl['file_bytes']:,} | {cl['dropped_bytes']:,} | "
                    f"{cl['flush_max_ms']:.2f} (mean {cl['flush_mean_ms']:.2f}, {cl['flushes_in_3_s']} in a 3 s run) |")
         out.append("")

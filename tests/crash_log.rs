@@ -37,8 +37,9 @@ fn size(p: &Path) -> u64 {
 
 /// Start `sbw run --realtime` logging to `out`, SIGKILL it once the file
 /// has grown `growths` times after its first bytes; the time from the
-/// first bytes to the kill and the file's sizes as seen.
-fn run_and_kill(out: &Path, growths: usize) -> (Duration, Vec<u64>) {
+/// first bytes to the kill, and each size seen with when it was seen
+/// (since the first bytes).
+fn run_and_kill(out: &Path, growths: usize) -> (Duration, Vec<(Duration, u64)>) {
     let _ = std::fs::remove_file(out);
     let mut child = Command::new(env!("CARGO_BIN_EXE_sbw"))
         .args([
@@ -62,9 +63,9 @@ fn run_and_kill(out: &Path, growths: usize) -> (Duration, Vec<u64>) {
     let mut appeared = None;
     while sizes.len() <= growths {
         let s = size(out);
-        if s > 0 && sizes.last() != Some(&s) {
-            appeared.get_or_insert_with(Instant::now);
-            sizes.push(s);
+        if s > 0 && sizes.last().map(|l: &(Duration, u64)| l.1) != Some(s) {
+            let t0 = *appeared.get_or_insert_with(Instant::now);
+            sizes.push((t0.elapsed(), s));
         }
         if Instant::now() > deadline {
             let _ = child.kill();
@@ -103,7 +104,7 @@ fn a_killed_run_keeps_all_but_the_last_flush_interval() {
         ran.as_secs_f64(),
         bytes.len()
     );
-    assert!(bytes.len() as u64 >= *sizes.last().unwrap());
+    assert!(bytes.len() as u64 >= sizes.last().unwrap().1);
 
     // Unfinished: the reader refuses it.
     let e = read::read(&killed).unwrap_err();
@@ -164,22 +165,48 @@ fn a_killed_run_keeps_all_but_the_last_flush_interval() {
     assert_eq!(total as u64, reported, "{text}");
 
     // Consistent with the time it ran: the periods are paced at 1 kHz from
-    // about when the file appeared, and at most the last flush interval
-    // (plus the logger's 2 ms poll and the time a flush takes) is lost.
+    // about when the file appeared (the bring-up and the runtime's start
+    // come between), and at most the last flush interval (plus the
+    // logger's 2 ms poll and the flush itself) is lost.
     let logged = lo as f64 * 1e-3;
     let ran = ran.as_secs_f64();
-    let lost = ran - logged;
+    let behind = ran - logged;
+    // How far the file lagged the wall clock at each growth seen: the
+    // least lag is the start offset (a flush seen at once).
+    let lags: Vec<f64> = sizes
+        .iter()
+        .skip(1)
+        .map(|&(w, s)| {
+            let cut = (s as usize).min(bytes.len());
+            let (r, _) =
+                recover_from(&bytes[..cut], cut as u64, std::io::Cursor::new(Vec::new())).unwrap();
+            w.as_secs_f64() - r.messages_on("/measurement") as f64 * 1e-3
+        })
+        .collect();
+    let offset = lags.iter().copied().fold(f64::INFINITY, f64::min);
+    let lost = behind - offset;
     println!(
-        "{lo} periods recovered ({logged:.3} s of log) of {ran:.3} s run: {:.0} ms lost, \
-         {dropped} trailing bytes dropped",
+        "{lo} periods recovered ({logged:.3} s of log) of {ran:.3} s run: {:.0} ms behind the \
+         wall clock, of which {:.0} ms start offset (the least lag at a flush seen) and \
+         {:.0} ms lost at the kill; {dropped} trailing bytes dropped",
+        behind * 1e3,
+        offset * 1e3,
         lost * 1e3
     );
     assert!(logged <= ran + 0.02, "{logged} s logged in {ran} s");
-    // The lower bound leaves room for a loaded machine (the runtime's start,
-    // a late period); a log that lost a whole second would fail.
+    // Loose bounds for a loaded machine (a late period, a slow flush); a
+    // log that lost a second, or a flush that never came, would fail.
+    assert!(offset < 0.3, "start offset {offset:.3} s (lags {lags:?})");
+    // Ten growths took about ten intervals (not the 1 s default, nor the
+    // mcap writer's own 1 MiB chunks).
     assert!(
-        lost <= FLUSH_MS as f64 * 1e-3 + 0.4,
-        "{lost:.3} s lost with a {FLUSH_MS} ms flush interval"
+        ran < (sizes.len() as f64 - 1.0) * FLUSH_MS as f64 * 1e-3 + 0.6,
+        "{ran:.3} s for {} growths",
+        sizes.len() - 1
+    );
+    assert!(
+        lost <= FLUSH_MS as f64 * 1e-3 + 0.1,
+        "{lost:.3} s lost with a {FLUSH_MS} ms flush interval (lags {lags:?})"
     );
     assert!(lo >= 400, "{lo}");
     assert!(
@@ -262,10 +289,11 @@ fn a_killed_run_keeps_all_but_the_last_flush_interval() {
 
     let json = format!(
         "{{\"flush_interval_ms\": {FLUSH_MS}, \"ran_s\": {ran:.4}, \"periods\": {lo}, \
-         \"lost_ms\": {:.1}, \"messages\": {reported}, \"file_bytes\": {}, \
+         \"lost_ms\": {:.1}, \"start_offset_ms\": {:.1}, \"messages\": {reported}, \"file_bytes\": {}, \
          \"dropped_bytes\": {dropped}, \"cuts\": {}, \"flushes_in_3_s\": {flushes}, \
          \"flush_max_ms\": {longest}, \"flush_mean_ms\": {mean}}}\n",
         lost * 1e3,
+        offset * 1e3,
         bytes.len(),
         ends[0] + ends[1]
     );
