@@ -344,6 +344,29 @@ fn odrive_estimates_rev_to_rad_and_nan_passed_on() {
 }
 
 #[test]
+fn virtual_odrive_position_offset_shifts_every_later_estimate() {
+    let n = od(4);
+    let bus = VirtualBus::new(SimClock::new(), 1);
+    let mut wire = bus.add_node("odrive");
+    let mut host = bus.add_node("host");
+    let mut v = VirtualODrive::new(VirtualODriveConfig::new(n));
+    let position = |host: &mut VirtualNode| {
+        heard(host)
+            .iter()
+            .find_map(|f| EncoderEstimates::decode_frame(n, f).ok())
+            .unwrap()
+            .position
+    };
+    v.cycle(Duration::ZERO, 0.5, 0.0, &mut wire);
+    assert!((position(&mut host) - 0.5).abs() < 1e-6);
+    v.inject_position_offset(0.25);
+    for k in 1..=2 {
+        v.cycle(Duration::from_millis(k), 0.5, 0.0, &mut wire);
+        assert!((position(&mut host) - 0.75).abs() < 1e-6, "cycle {k}");
+    }
+}
+
+#[test]
 fn odrive_bring_up_names_axis_errors_and_idles_a_running_axis() {
     let n = od(1);
     let hb = |e, s| {

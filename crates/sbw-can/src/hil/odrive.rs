@@ -71,6 +71,7 @@ pub struct VirtualODrive {
     rtr_pending: bool,
     silent: bool,
     nan_next: u32,
+    position_offset: f64,
     applied: f64,
 }
 
@@ -93,6 +94,7 @@ impl VirtualODrive {
             rtr_pending: false,
             silent: false,
             nan_next: 0,
+            position_offset: 0.0,
             applied: 0.0,
         }
     }
@@ -129,6 +131,12 @@ impl VirtualODrive {
     /// The next `n` estimates frames carry NaN (a failed estimator).
     pub fn inject_nan_estimates(&mut self, n: u32) {
         self.nan_next = n;
+    }
+
+    /// Add `offset` \[rad\] to every position estimate sent from now on
+    /// (an encoder glitch).
+    pub fn inject_position_offset(&mut self, offset: f64) {
+        self.position_offset += offset;
     }
 
     /// Handle one received frame.
@@ -179,7 +187,7 @@ impl VirtualODrive {
             CanFrame::standard(n.can_id(cmd::GET_ENCODER_ESTIMATES), &d)
         } else {
             EncoderEstimates {
-                position: theta,
+                position: theta + self.position_offset,
                 velocity: omega,
             }
             .encode(n)

@@ -12,7 +12,9 @@
 //!    controller's own fault ([`Supervisor::observe`]).
 //! 3. While running, the controller steps on the supervisor's measurement
 //!    (`θ_mot` from the drive, `M_tb` from the sensor; held over a stale
-//!    period); a fault it latches trips the supervisor too.
+//!    period); a fault it latches trips the supervisor too. A controller
+//!    switch goes just before this step, on the same measurement
+//!    ([`Session::tick_with`]).
 //! 4. [`Supervisor::limit`] gives the torque to send (the ramp after a
 //!    fault), the driver queues it; once the ramp is at zero the drive is
 //!    disabled.
@@ -151,6 +153,56 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
 
     /// One period at `now`; see the [module docs](self).
     pub fn tick(&mut self, now: Duration) -> TickReport {
+        self.tick_with(now, |_, _| {})
+    }
+
+    /// [`tick`](Self::tick), calling `before_step` with the controller and
+    /// this period's measurement just before the controller steps on it
+    /// (only in a period in which it steps: running, no fault, a
+    /// measurement). This is where a [`Haptic`](sbw_core::control::Haptic)
+    /// switches bumplessly: `switch_to` wants the measurement of the
+    /// period whose `step` follows, which is known only inside the period.
+    /// A fault the switch latches in the incoming controller trips the
+    /// supervisor as any controller fault does.
+    ///
+    /// ```
+    /// # use std::time::Duration;
+    /// # use sbw_can::bus::VirtualBus;
+    /// # use sbw_can::clock::{Clock, SimClock};
+    /// # use sbw_can::driver::{SensoWheel, SensoWheelConfig};
+    /// # use sbw_can::hil::{HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualSensoWheel};
+    /// # use sbw_can::supervisor::{SafeState, SupervisorConfig};
+    /// # use sbw_core::control::{Haptic, Kind, Limits};
+    /// # use sbw_core::driver::Excitation;
+    /// # use sbw_core::params::Params;
+    /// # use sbw_core::plant::Config;
+    /// # use sbw_core::sim::Options;
+    /// # let p = Params::chugh2018();
+    /// # let ex = Excitation::Sine { amplitude: 0.1, hz: 1.0 };
+    /// # let plant = PlantSim::new(&p, Config::Impedance, ex, 7, &Options::default()).unwrap();
+    /// # let clock = SimClock::new();
+    /// # let bus = VirtualBus::new(clock.clone(), 7);
+    /// # let wheel = VirtualDrive::SensoWheel(VirtualSensoWheel::new(Default::default()));
+    /// # let hil = HilBus::new(&bus, plant, wheel, None, PlantStart::OnEnable).unwrap();
+    /// # let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Position).unwrap();
+    /// # let driver = SensoWheel::new(SensoWheelConfig::default());
+    /// # let mut s = Session::new(hil, driver, h, SupervisorConfig::default(), None).unwrap();
+    /// # s.start(&clock).unwrap();
+    /// # for _ in 0..100 {
+    /// #     clock.advance(Duration::from_millis(1));
+    /// #     s.tick(clock.now());
+    /// # }
+    /// clock.advance(Duration::from_millis(1));
+    /// let r = s.tick_with(clock.now(), |h, m| {
+    ///     let _ = h.switch_to(Kind::Torque, m);
+    /// });
+    /// assert_eq!(s.controller().active(), Kind::Torque);
+    /// assert_eq!(r.state, SafeState::Running);
+    /// ```
+    pub fn tick_with<F>(&mut self, now: Duration, before_step: F) -> TickReport
+    where
+        F: FnOnce(&mut C, &Measurement<f64>),
+    {
         let mut cycle = SensorCycle::NONE;
         let mut bus_error: Option<BusError> = None;
         let mut frames = 0u32;
@@ -199,7 +251,9 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
         let mut u = 0.0;
         if self.supervisor.state() == SafeState::Running {
             if let Some((theta, m_tb)) = self.supervisor.measurement() {
-                u = self.controller.step(&Measurement::new(theta, m_tb));
+                let m = Measurement::new(theta, m_tb);
+                before_step(&mut self.controller, &m);
+                u = self.controller.step(&m);
                 measurement = Some((theta, m_tb));
                 if let Some(f) = self.controller.signals().fault {
                     self.supervisor.trip(FaultReason::Controller(f), now);
