@@ -12,6 +12,7 @@
 //! | torque sensor freshness | no `OK` sample (`NODATA`, `REPEATED`, `WRONGSEQUENCE`) for [`sensor_timeout_cycles`](SupervisorConfig::sensor_timeout_cycles) periods (default 3) | [`FaultReason::TorqueSensor`] with the last status |
 //! | torque sensor diagnosis | the sensor flags itself faulty or saturated, or sends the invalid marker | [`FaultReason::SensorDiagnosis`] |
 //! | plausibility | a non-finite value; \|M_tb\| beyond the sensor range; an angle step faster than [`max_rate`](SupervisorConfig::max_rate) | [`FaultReason::NonFinite`], [`FaultReason::OutOfRange`], [`FaultReason::AngleJump`] |
+//! | torque sensor stuck | every fresh `M_tb` bit-for-bit the same while the motor turned 0.05 rad and the command spanned 1 Nm ([`frozen_m_tb`](SupervisorConfig::frozen_m_tb)) | [`FaultReason::Frozen`] |
 //! | controller | the controller latched its own plausibility fault | [`FaultReason::Controller`] |
 //! | bus | bus-off or an operating-system error ([`BusError::is_fatal`]) | [`FaultReason::Bus`] |
 //!
@@ -22,6 +23,36 @@
 //! (`WRONGSEQUENCE`, not used, see
 //! [`TorqueSensorConfig::DEFAULT`](crate::codec::torque_sensor::TorqueSensorConfig::DEFAULT));
 //! with the default of 3 one lost frame is tolerated, two are not.
+//!
+//! # The frozen-`M_tb` check
+//!
+//! A torque sensor can fail to a constant, plausible value while its alive
+//! counter and CRC stay valid (a frozen converter, a stale buffer in its
+//! firmware): E2E cannot see it, and the value is in range. Under position
+//! control the loop then holds the reference angle the frozen value gives,
+//! and the motor torque rises against the driver towards `M_max` (the fault
+//! matrix measures it). The check ([`FrozenCheck`]) trips when every fresh
+//! sample since a value first came has had exactly its bits while the
+//! motor angle moved 0.05 rad from where it was then **and** the command
+//! spanned 1 Nm.
+//!
+//! Why a working loop cannot do both: the torsion bar is stiff (c_tb ≈
+//! 900–1000 Nm/rad; one 0.01 Nm step of the rig's sensor is 10 µrad of
+//! twist), so wheel and motor turn together and `M_tb` is what the motor
+//! side, `J_mot θ̈ + b_mot ω + M_mot`, and the wheel side (the wheel's
+//! inertia and damping, and the driver's hand) both balance. A change of
+//! the command by ΔM with `M_tb` constant must be taken up by the motor
+//! alone: an acceleration change ΔM / J_mot (≈ 210 rad/s² per Nm), which
+//! the wheel side, turning with it, could only follow with a change of the
+//! hand's torque of `(J_s + J_arm) / J_mot` ≈ 27 times ΔM, or a speed
+//! change ΔM / b_mot (5–11 rad/s per Nm). The command condition is what
+//! makes the check sound: a driver turning the wheel against a saturated
+//! motor does hold `M_tb` within one step over a long travel (motor torque
+//! and speed constant), and travel alone would trip there. The travel
+//! condition keeps a stuck sensor on a motor at rest (the stuck value is
+//! then the true one) from counting. A sensor with noise dithers its
+//! reading and never freezes; a stuck sensor that still adds noise is not
+//! seen.
 //!
 //! # Safe state
 //!
@@ -119,6 +150,10 @@ pub enum FaultReason {
     OutOfRange(Signal),
     /// The motor angle moved faster than any motor can.
     AngleJump,
+    /// A signal stayed bit-for-bit the same while the motor turned further
+    /// than the signal can stay constant over (a sensor stuck at a
+    /// plausible value, its frames still valid).
+    Frozen(Signal),
     /// The controller latched its own plausibility fault.
     Controller(sbw_core::control::Fault),
     /// The bus is unusable (bus-off, interface gone).
@@ -145,6 +180,7 @@ impl fmt::Display for FaultReason {
             FaultReason::NonFinite(s) => write!(f, "{} is not finite", s.name()),
             FaultReason::OutOfRange(s) => write!(f, "{} beyond its range", s.name()),
             FaultReason::AngleJump => f.write_str("implausible motor angle jump"),
+            FaultReason::Frozen(s) => write!(f, "{} frozen while the motor turned", s.name()),
             FaultReason::Controller(c) => write!(f, "controller fault: {c}"),
             FaultReason::Bus(e) => write!(f, "CAN bus: {e}"),
             FaultReason::SendFailed => f.write_str("a drive command could not be sent"),
@@ -199,6 +235,14 @@ pub struct SupervisorConfig {
     /// Slack for the angle-step check \[rad\] (default 0.001: a few encoder
     /// increments).
     pub angle_tolerance: f64,
+    /// The frozen-`M_tb` check (default
+    /// [`FrozenCheck::DEFAULT`]: 0.05 rad and 1 Nm; `None`: off): every
+    /// fresh torque sample bit-for-bit equal while the motor turned and the
+    /// command changed that much is a sensor stuck at a plausible value
+    /// ([`FaultReason::Frozen`]). See the
+    /// [module docs](self#the-frozen-m_tb-check) for why a working loop
+    /// cannot do that.
+    pub frozen_m_tb: Option<FrozenCheck>,
     /// The slope of the ramp to zero \[Nm/s\] (default 100).
     pub ramp_slope: f64,
 }
@@ -213,9 +257,31 @@ impl Default for SupervisorConfig {
             m_tb_range: 20.0,
             max_rate: 50.0,
             angle_tolerance: 1e-3,
+            frozen_m_tb: Some(FrozenCheck::DEFAULT),
             ramp_slope: 100.0,
         }
     }
+}
+
+/// The thresholds of the frozen-`M_tb` check
+/// ([module docs](self#the-frozen-m_tb-check)): a fresh torque sample with
+/// the same bits as every one since that value first came, while the motor
+/// angle is `travel` from where it was then and the command has spanned
+/// `command` since, trips [`FaultReason::Frozen`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrozenCheck {
+    /// Motor travel \[rad\], > 0.
+    pub travel: f64,
+    /// Span of the torque command (max − min) \[Nm\], > 0.
+    pub command: f64,
+}
+
+impl FrozenCheck {
+    /// 0.05 rad (2.9°) and 1 Nm.
+    pub const DEFAULT: FrozenCheck = FrozenCheck {
+        travel: 0.05,
+        command: 1.0,
+    };
 }
 
 /// A setting out of range.
@@ -234,7 +300,8 @@ impl fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 impl SupervisorConfig {
-    /// Every count ≥ 1, every value finite and > 0 (tolerance ≥ 0).
+    /// Every count ≥ 1, every value finite and > 0 (tolerance ≥ 0; the
+    /// frozen-`M_tb` thresholds, when set, > 0).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |field| Err(ConfigError { field });
         if self.ts.is_zero() {
@@ -260,6 +327,14 @@ impl SupervisorConfig {
         }
         if !(self.angle_tolerance.is_finite() && self.angle_tolerance >= 0.0) {
             return bad("angle_tolerance");
+        }
+        if let Some(f) = self.frozen_m_tb {
+            if !(f.travel.is_finite() && f.travel > 0.0) {
+                return bad("frozen_m_tb.travel");
+            }
+            if !(f.command.is_finite() && f.command > 0.0) {
+                return bad("frozen_m_tb.command");
+            }
         }
         Ok(())
     }
@@ -369,6 +444,14 @@ pub struct Output {
     pub disable: bool,
 }
 
+/// A run of equal `M_tb` samples (the frozen-`M_tb` check).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Frozen {
+    m_tb: f64,
+    theta: f64,
+    command: (f64, f64),
+}
+
 /// The supervisor's state; see the [module docs](self).
 #[derive(Clone, Copy, Debug)]
 pub struct Supervisor {
@@ -383,6 +466,10 @@ pub struct Supervisor {
     stale_sensor: u32,
     e2e_errors: u32,
     good_theta: Option<(f64, Duration)>,
+    /// The `M_tb` value the fresh samples have all had since it first
+    /// came, the motor angle then, and the least and greatest command
+    /// since.
+    frozen: Option<Frozen>,
     measurement: Option<(f64, f64)>,
     m_tb: Option<f64>,
     now: Duration,
@@ -409,6 +496,7 @@ impl Supervisor {
             stale_sensor: 0,
             e2e_errors: 0,
             good_theta: None,
+            frozen: None,
             measurement: None,
             m_tb: None,
             now: Duration::ZERO,
@@ -560,6 +648,9 @@ impl Supervisor {
                         if s.m_tb.abs() > self.cfg.m_tb_range {
                             return Some(FaultReason::OutOfRange(Signal::MTb));
                         }
+                        if self.frozen_while_turning(s.m_tb, theta) {
+                            return Some(FaultReason::Frozen(Signal::MTb));
+                        }
                         m_tb = Some(s.m_tb);
                     }
                     Some(Err(_)) => return Some(FaultReason::SensorDiagnosis),
@@ -580,6 +671,32 @@ impl Supervisor {
             self.measurement = Some((th, m));
         }
         None
+    }
+
+    /// The frozen-`M_tb` check on a fresh sample `m_tb` at motor angle
+    /// `theta` (module docs): the same bits as every fresh sample since the
+    /// run began, the motor that far from the angle then, and the command
+    /// (the last one sent) spanning that much since.
+    fn frozen_while_turning(&mut self, m_tb: f64, theta: Option<f64>) -> bool {
+        let (Some(check), Some(theta)) = (self.cfg.frozen_m_tb, theta) else {
+            return false;
+        };
+        let u = self.last_command;
+        match &mut self.frozen {
+            Some(f) if f.m_tb.to_bits() == m_tb.to_bits() => {
+                f.command = (f.command.0.min(u), f.command.1.max(u));
+                (theta - f.theta).abs() >= check.travel
+                    && f.command.1 - f.command.0 >= check.command
+            }
+            _ => {
+                self.frozen = Some(Frozen {
+                    m_tb,
+                    theta,
+                    command: (u, u),
+                });
+                false
+            }
+        }
     }
 
     /// This period's command: the controller's `m_mot` while running (a
@@ -697,5 +814,70 @@ mod tests {
             }),
             Some("ramp_slope")
         );
+        for t in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+            let f = FrozenCheck::DEFAULT;
+            assert_eq!(
+                bad(SupervisorConfig {
+                    frozen_m_tb: Some(FrozenCheck { travel: t, ..f }),
+                    ..d
+                }),
+                Some("frozen_m_tb.travel"),
+                "{t}"
+            );
+            assert_eq!(
+                bad(SupervisorConfig {
+                    frozen_m_tb: Some(FrozenCheck { command: t, ..f }),
+                    ..d
+                }),
+                Some("frozen_m_tb.command"),
+                "{t}"
+            );
+        }
+        assert_eq!(
+            bad(SupervisorConfig {
+                frozen_m_tb: None,
+                ..d
+            }),
+            None
+        );
+    }
+
+    #[test]
+    fn frozen_check_needs_travel_and_command_span_on_one_value() {
+        let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
+        // Off without a motor angle; the first sample starts the run.
+        assert!(!s.frozen_while_turning(1.0, None));
+        assert_eq!(s.frozen, None);
+        s.last_command = 0.5;
+        assert!(!s.frozen_while_turning(1.0, Some(0.0)));
+        // Far enough, but the command has not moved (a saturated motor).
+        assert!(!s.frozen_while_turning(1.0, Some(0.2)));
+        // The command spans 1 Nm, but the motor is back near the start.
+        s.last_command = 1.5;
+        assert!(!s.frozen_while_turning(1.0, Some(0.049)));
+        // Both.
+        assert!(s.frozen_while_turning(1.0, Some(-0.05)));
+        // One bit different: a new run from here, the span forgotten.
+        assert!(!s.frozen_while_turning(1.0 + f64::EPSILON, Some(-0.05)));
+        assert_eq!(
+            s.frozen,
+            Some(Frozen {
+                m_tb: 1.0 + f64::EPSILON,
+                theta: -0.05,
+                command: (1.5, 1.5)
+            })
+        );
+        assert!(!s.frozen_while_turning(1.0 + f64::EPSILON, Some(0.0)));
+        s.last_command = 0.5;
+        assert!(s.frozen_while_turning(1.0 + f64::EPSILON, Some(0.0)));
+        // Switched off: never.
+        let mut off = Supervisor::new(SupervisorConfig {
+            frozen_m_tb: None,
+            ..SupervisorConfig::default()
+        })
+        .unwrap();
+        assert!(!off.frozen_while_turning(1.0, Some(0.0)));
+        off.last_command = 5.0;
+        assert!(!off.frozen_while_turning(1.0, Some(10.0)));
     }
 }

@@ -17,7 +17,10 @@ use sbw_can::DecodeError;
 const MS: Duration = Duration::from_millis(1);
 
 /// A healthy source of observations: fresh feedback, a fresh sensor sample
-/// and a recent status every period.
+/// and a recent status every period. The motor turns at 1 rad/s and `M_tb`
+/// follows its angle as a steering feel's spring does ([`m_tb_at`]): a
+/// constant `M_tb` while the motor turns is what the frozen-sensor check
+/// looks for.
 struct Feed {
     k: u32,
     fresh: Option<Feedback>,
@@ -31,9 +34,10 @@ impl Feed {
     fn obs(&mut self) -> Observation {
         self.k += 1;
         let now = MS * self.k;
+        let theta = 0.001 * f64::from(self.k);
         let mut o = Observation::at(now);
         o.feedback = Some(Feedback {
-            theta_mot: 0.001 * f64::from(self.k),
+            theta_mot: theta,
             omega_mot: 1.0,
             m_mot: Some(0.5),
             at: now,
@@ -50,7 +54,7 @@ impl Feed {
         ));
         o.sensor = Some(SensorCycle {
             status: E2eStatus::Ok,
-            sample: Some(Ok(TorqueSample::new(1.5))),
+            sample: Some(Ok(TorqueSample::new(m_tb_at(theta)))),
         });
         o
     }
@@ -63,6 +67,11 @@ impl Feed {
         self.fresh = fresh;
         o
     }
+}
+
+/// The feed's `M_tb` at motor angle `theta`: 1.5 Nm plus 12 Nm/rad.
+fn m_tb_at(theta: f64) -> f64 {
+    1.5 + 12.0 * theta
 }
 
 fn sup() -> Supervisor {
@@ -95,7 +104,7 @@ fn healthy_periods_run_and_the_measurement_is_passed_on() {
         assert_eq!(s.observe(&feed.obs()), None);
         assert_eq!(s.limit(2.0).m_mot, 2.0);
     }
-    assert_eq!(s.measurement(), Some((0.1, 1.5)));
+    assert_eq!(s.measurement(), Some((0.1, m_tb_at(0.1))));
     assert_eq!(s.state(), SafeState::Running);
 }
 
@@ -232,6 +241,7 @@ fn one_lost_sensor_frame_costs_two_stale_periods_and_is_tolerated() {
     let mut s = sup();
     let mut feed = Feed::new();
     s.observe(&feed.obs());
+    let held = m_tb_at(0.001);
     let seq = [
         SensorCycle::NONE, // the lost frame
         SensorCycle {
@@ -243,7 +253,7 @@ fn one_lost_sensor_frame_costs_two_stale_periods_and_is_tolerated() {
         let mut o = feed.obs();
         o.sensor = Some(c);
         assert_eq!(s.observe(&o), None);
-        assert_eq!(s.measurement().unwrap().1, 1.5, "held");
+        assert_eq!(s.measurement().unwrap().1, held, "held");
     }
     assert_eq!(s.observe(&feed.obs()), None);
 }
@@ -305,6 +315,90 @@ fn plausibility_checks() {
         });
         assert_eq!((n, r), (1, want), "{want}");
     }
+}
+
+/// Periods until the supervisor trips on `feed` edited by `edit`, with the
+/// command `u(k)` sent each period (`None`: not within 1000 periods).
+fn trips_with_commands(
+    s: &mut Supervisor,
+    edit: impl Fn(u32, &mut Observation),
+    u: impl Fn(u32) -> f64,
+) -> Option<(u32, FaultReason)> {
+    let mut feed = Feed::new();
+    for k in 1..=1000 {
+        let mut o = feed.obs();
+        edit(k, &mut o);
+        if let Some(f) = s.observe(&o) {
+            return Some((k, f.reason));
+        }
+        s.limit(u(k));
+    }
+    None
+}
+
+#[test]
+fn frozen_m_tb_while_the_motor_turns_and_the_command_moves() {
+    let stuck = |_: u32, o: &mut Observation| {
+        o.sensor.as_mut().unwrap().sample = Some(Ok(TorqueSample::new(2.0)));
+    };
+    // Stuck at 2.0 Nm (valid frames), the motor turning at 1 rad/s, the
+    // command rising 0.05 Nm per period against the driver: tripped once
+    // the motor is 0.05 rad from where the value first came (the command
+    // has spanned 1 Nm after 20 periods).
+    let theta = |k: u32| 0.001 * f64::from(k);
+    let want = (1..).find(|&k| theta(k) - theta(1) >= 0.05).unwrap();
+    let r = trips_with_commands(&mut sup(), stuck, |k| 0.05 * f64::from(k));
+    assert_eq!(r, Some((want, FaultReason::Frozen(Signal::MTb))));
+    assert!(
+        (50..=52).contains(&want),
+        "{want}: 50 mrad at 1 mrad per period"
+    );
+    // The command spanning 1 Nm only later (the supervisor sees the one
+    // sent the period before): it trips then.
+    let u = |k: u32| 0.01 * f64::from(k);
+    let want = (2..).find(|&k| u(k - 1) - u(0) >= 1.0).unwrap();
+    let r = trips_with_commands(&mut sup(), stuck, u);
+    assert_eq!(r, Some((want, FaultReason::Frozen(Signal::MTb))));
+    assert_eq!(want, 101);
+
+    // A driver turning the wheel against a saturated motor: M_tb constant
+    // over any travel, the command too (saturated before the run began).
+    // Never.
+    let later = |k: u32, o: &mut Observation| {
+        if k > 1 {
+            stuck(k, o);
+        }
+    };
+    assert_eq!(trips_with_commands(&mut sup(), later, |_| 7.5), None);
+    // Frozen while the motor stands still (a driver holding the wheel),
+    // whatever the command does: never.
+    let still = |k: u32, o: &mut Observation| {
+        stuck(k, o);
+        o.feedback.as_mut().unwrap().theta_mot = 0.3;
+    };
+    assert_eq!(
+        trips_with_commands(&mut sup(), still, |k| f64::from(k % 7)),
+        None
+    );
+    // One different sample restarts the run: 40 periods frozen, one other
+    // value, 40 periods frozen again.
+    let blip = |k: u32, o: &mut Observation| {
+        let m = if k > 80 || k == 41 { 2.001 } else { 2.0 };
+        o.sensor.as_mut().unwrap().sample = Some(Ok(TorqueSample::new(m)));
+    };
+    let r = trips_with_commands(&mut sup(), blip, |k| 0.05 * f64::from(k));
+    let want = (81..).find(|&k| theta(k) - theta(81) >= 0.05).unwrap();
+    assert_eq!(r.map(|r| r.0), Some(want), "the third run, 50 periods on");
+    // Switched off.
+    let mut off = Supervisor::new(SupervisorConfig {
+        frozen_m_tb: None,
+        ..SupervisorConfig::default()
+    })
+    .unwrap();
+    assert_eq!(
+        trips_with_commands(&mut off, stuck, |k| 0.05 * f64::from(k)),
+        None
+    );
 }
 
 #[test]
