@@ -8,7 +8,7 @@ Inputs (all optional; a missing one is reported as not run):
   target/reliability/soak_long.json        one-hour soak (--ignored)
   target/reliability/fuzz-<target>.json    scripts/fuzz.sh
   target/reliability/bad_inputs.json       tests/bad_inputs.rs
-  target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix.rs
+  target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix/
 
     python3 scripts/reliability_report.py [--out docs/reliability.md]
 """
@@ -103,14 +103,13 @@ def main():
     out.append("## 3. Fault reactions (hardware-in-the-loop on the virtual bus)\n")
     fr = ROOT / "target" / "tmp" / "fault_reactions.md"
     if fr.exists():
-        out.append("From `crates/sbw-can/tests/fault_matrix.rs` (every row asserted against its bound; "
-                   "hands-on steady steering; times in simulated ms from the first faulty frame).\n")
+        out.append("From `crates/sbw-can/tests/fault_matrix/` (`cargo test -p sbw-can --release --test "
+                   "fault_matrix`): every fault at every moment, each cell asserted against its bound; "
+                   "one line per run in `target/tmp/fault_reactions_runs.md`.\n")
         out.append(fr.read_text().strip())
         out.append("")
     else:
         out.append("Not run.\n")
-    out.append("Not yet covered: the same matrix at the other moments (mid-manoeuvre, during a controller "
-               "switch), frame delays of 1–20 ms and a stuck-at torque sensor value.\n")
 
     out.append("## 4. Soak\n")
     soak(out, load("soak.json"), "Normal test run")
