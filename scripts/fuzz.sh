@@ -32,14 +32,17 @@ for t in "${targets[@]}"; do
   set -e
   end=$(date +%s.%N)
   done_line=$(grep -E '^Done [0-9]+ runs in [0-9]+ second' "$log" | tail -1 || true)
-  executed=$(echo "$done_line" | awk '{print $2}')
+  # libFuzzer's final stats (-print_final_stats): also written when a run
+  # is interrupted or crashes, which prints no Done line.
+  executed=$(grep -E '^stat::number_of_executed_units:' "$log" | tail -1 | awk '{print $2}' || true)
+  eps=$(grep -E '^stat::average_exec_per_sec:' "$log" | tail -1 | awk '{print $2}' || true)
   secs=$(echo "$end - $start" | bc)
   cov=$(grep -E '^#[0-9]+.*cov: [0-9]+' "$log" | tail -1 | sed -E 's/.*cov: ([0-9]+).*/\1/' || true)
   corpus=$(ls "$work" | wc -l)
-  echo "    rc $rc; ${done_line:-no Done line}; coverage ${cov:-?}; corpus $corpus"
+  echo "    rc $rc; ${done_line:-no Done line}; ${executed:-?} runs; ${eps:-?} exec/s; coverage ${cov:-?}; corpus $corpus"
   # One figure file per target, so targets can be run with different counts.
-  printf '{"target": "%s", "runs_requested": %s, "runs": %s, "wall_seconds": %s, "exit_code": %s, "coverage": %s, "corpus": %s}\n' \
-    "$t" "$runs" "${executed:-0}" "$secs" "$rc" "${cov:-null}" "$corpus" > "$out/fuzz-$t.json"
+  printf '{"target": "%s", "runs_requested": %s, "runs": %s, "wall_seconds": %s, "exec_per_sec": %s, "exit_code": %s, "coverage": %s, "corpus": %s}\n' \
+    "$t" "$runs" "${executed:-0}" "$secs" "${eps:-null}" "$rc" "${cov:-null}" "$corpus" > "$out/fuzz-$t.json"
   [ $rc -eq 0 ] || status=1
 done
 echo "figures: $out/fuzz-<target>.json"

@@ -6,7 +6,7 @@ Inputs (all optional; a missing one is reported as not run):
   target/reliability/properties_long.json  the same, long run (--ignored)
   target/reliability/soak.json             60 s soak (normal run)
   target/reliability/soak_long.json        one-hour soak (--ignored)
-  target/reliability/fuzz-<target>.json    scripts/fuzz.sh
+  target/reliability/fuzz-<target>.json    scripts/fuzz.sh (and its .log, for exec/s)
   target/reliability/bad_inputs.json       tests/bad_inputs.rs
   target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix.rs
 
@@ -19,6 +19,30 @@ import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 REL = ROOT / "target" / "reliability"
+
+
+# The cargo-fuzz targets of fuzz/ (fuzz/Cargo.toml) and what each exercises.
+FUZZ_TARGETS = {
+    "sensowheel": "SENSO-Wheel decoders (decode → encode → decode)",
+    "odrive": "ODrive CANSimple decoders (decode → encode → decode)",
+    "torque_sensor_e2e": "E2E-protected torque-sensor receiver on frame sequences",
+    "candump": "`candump -L` parser (line and file reader agree; format → parse round trip) and the "
+               "`sbw replay` decoding of its frames",
+    "params_toml": "parameter-file loader (valid; TOML round trip)",
+    "log_reader": "log reader of `sbw identify` (MCAP bytes, CSV text)",
+}
+
+
+def fuzz_exec_per_sec(target):
+    """libFuzzer's `stat::average_exec_per_sec` from fuzz-<target>.log (figure files written before
+    scripts/fuzz.sh recorded it)."""
+    p = REL / f"fuzz-{target}.log"
+    if not p.exists():
+        return None
+    for line in reversed(p.read_text(errors="replace").splitlines()):
+        if line.startswith("stat::average_exec_per_sec:"):
+            return int(line.rsplit(":", 1)[1])
+    return None
 
 
 def load(name):
@@ -85,20 +109,31 @@ def main():
     if fz is None:
         out.append("Not run (`scripts/fuzz.sh`).\n")
     else:
-        out.append("`scripts/fuzz.sh RUNS` (cargo-fuzz, libFuzzer + AddressSanitizer, seed corpus `fuzz/corpus/`).\n")
-        out.append("| target | runs requested | runs done | wall time [s] | result | coverage | corpus |")
-        out.append("|---|---|---|---|---|---|---|")
+        out.append("`scripts/fuzz.sh RUNS` (cargo-fuzz, libFuzzer + AddressSanitizer, seed corpus `fuzz/corpus/`). "
+                   "Wall time includes building the target; exec/s is libFuzzer's own average.\n")
+        out.append("| target | what it fuzzes | runs requested | runs done | wall time [s] | exec/s | result | "
+                   "coverage | corpus |")
+        out.append("|---|---|---|---|---|---|---|---|---|")
         for r in fz:
             res = "ok" if r["exit_code"] == 0 else "**crash / OOM found** (see below)"
-            out.append(f"| {r['target']} | {r['runs_requested']:,} | {r['runs']:,} | {float(r['wall_seconds']):.0f} | "
-                       f"{res} | {r['coverage']} | {r['corpus']} |")
+            if r["exit_code"] == 0 and r["runs"] < r["runs_requested"]:
+                res = "stopped early"
+            eps = r.get("exec_per_sec", fuzz_exec_per_sec(r["target"]))
+            out.append(f"| {r['target']} | {FUZZ_TARGETS.get(r['target'], '')} | {r['runs_requested']:,} | "
+                       f"{r['runs']:,} | {float(r['wall_seconds']):.0f} | "
+                       f"{'' if eps is None else f'{eps:,}'} | {res} | {r['coverage']} | {r['corpus']} |")
         out.append("")
+        clean = [r["target"] for r in fz if r["exit_code"] == 0 and r["runs"] >= r["runs_requested"]]
+        if clean:
+            out.append("No finding: " + ", ".join(f"`{t}`" for t in clean) + ".\n")
+        missing = sorted(set(FUZZ_TARGETS) - {r["target"] for r in fz})
+        if missing:
+            out.append("Not run: " + ", ".join(f"`{t}`" for t in missing) + ".\n")
     out.append("Found so far (`log_reader`): two corrupted MCAP logs make the `mcap` crate (0.26) allocate a "
                "record field of its declared size — 3 GiB inside a chunk, 4 GB in a Metadata string map — "
-               "before checking that the bytes exist: an out-of-memory abort, not an error. The decoders, the "
-               "E2E receiver and the parameter loader have no finding. Both inputs are kept as ignored "
-               "regression tests in `crates/sbw-can/tests/fuzz_regressions.rs`; the guard (checking record "
-               "lengths before the crate parses them) is not written yet.\n")
+               "before checking that the bytes exist: an out-of-memory abort, not an error. Both inputs are kept "
+               "as ignored regression tests in `crates/sbw-can/tests/fuzz_regressions.rs`; the guard (checking "
+               "record lengths before the crate parses them) is not written yet.\n")
 
     out.append("## 3. Fault reactions (hardware-in-the-loop on the virtual bus)\n")
     fr = ROOT / "target" / "tmp" / "fault_reactions.md"
