@@ -123,7 +123,9 @@ fn set_faults(b: &mut Bench, s: Sender, f: Faults) {
     bus.set_faults(i, f);
 }
 
-fn drop_feedback(b: &mut Bench, n: u32) {
+/// Aim the drive node's faults at its feedback frames only; returns the
+/// bus and the node to inject on.
+fn feedback_only(b: &mut Bench) -> (VirtualBus, NodeIndex) {
     let only = Some(b.feedback_filter());
     set_faults(
         b,
@@ -133,7 +135,11 @@ fn drop_feedback(b: &mut Bench, n: u32) {
             ..Faults::NONE
         },
     );
-    let (bus, i) = node_of(b, Sender::Drive);
+    node_of(b, Sender::Drive)
+}
+
+fn drop_feedback(b: &mut Bench, n: u32) {
+    let (bus, i) = feedback_only(b);
     bus.drop_next(i, n);
 }
 
@@ -270,16 +276,7 @@ pub fn catalogue() -> Vec<Fault> {
             Expect::Tolerated,
         )
         .inject(|b| {
-            let only = Some(b.feedback_filter());
-            set_faults(
-                b,
-                Sender::Drive,
-                Faults {
-                    only,
-                    ..Faults::NONE
-                },
-            );
-            let (bus, i) = node_of(b, Sender::Drive);
+            let (bus, i) = feedback_only(b);
             bus.duplicate_next(i, 1);
         }),
     );
