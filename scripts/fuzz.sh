@@ -4,6 +4,10 @@
 #
 #   scripts/fuzz.sh [RUNS] [TARGET...]
 #
+# SBW_FUZZ_MAX_SECONDS=N stops each target after N seconds (libFuzzer's
+# -max_total_time): the figures then record the runs done, and the report
+# marks the target "stopped early".
+#
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`).
 # New inputs libFuzzer finds go to target/fuzz-corpus/<target> (the
 # committed seeds in fuzz/corpus/ stay as they are); a crash leaves its
@@ -27,7 +31,8 @@ for t in "${targets[@]}"; do
   echo "==> fuzz $t ($runs runs)"
   start=$(date +%s.%N)
   set +e
-  (cd fuzz && cargo +nightly fuzz run "$t" "../$work" "corpus/$t" -- -runs="$runs" -print_final_stats=1) > "$log" 2>&1
+  (cd fuzz && cargo +nightly fuzz run "$t" "../$work" "corpus/$t" -- -runs="$runs" -print_final_stats=1 \
+    ${SBW_FUZZ_MAX_SECONDS:+-max_total_time="$SBW_FUZZ_MAX_SECONDS"}) > "$log" 2>&1
   rc=$?
   set -e
   end=$(date +%s.%N)
