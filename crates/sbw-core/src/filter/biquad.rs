@@ -49,10 +49,11 @@ impl<T: Real> Section<T> for Df2t<T> {
     #[inline(always)]
     fn process(&mut self, x: T) -> T {
         let y = self.b[0] * x + self.s[0];
-        // The terms that do not need `y` first: from one sample to the next
-        // the dependency chain is then `y → a·y → s`, two operations, not
-        // three (`(b₁x − a₁y) + s₁` would add `s₁` after the product).
-        self.s[0] = self.s[1] + self.b[1] * x - self.a[0] * y;
+        // scipy's `sosfilt` order, so f64 results are bit-identical to it
+        // (tested). It costs a longer dependency chain from one sample to
+        // the next (`y → a·y → − → + s₁`, where `s₁ + b₁x − a₁y` would be one
+        // operation shorter and about 1 ns faster, but round differently).
+        self.s[0] = self.b[1] * x - self.a[0] * y + self.s[1];
         self.s[1] = self.b[2] * x - self.a[1] * y;
         y
     }
