@@ -94,3 +94,23 @@ fn a_metadata_name_claiming_3_gib_is_an_error_not_an_allocation() {
 fn a_corrupted_metadata_record_is_an_error_not_an_allocation() {
     refused("log_reader-oom-4gib-metadata.mcap", "Metadata");
 }
+
+/// A chunk whose decompressed records hold a Footer and, after it, a
+/// record claiming 8·10¹⁸ bytes (found at 4·10⁶ runs, after the guard): the
+/// guard had stopped its walk at the Footer inside the chunk, the `mcap`
+/// crate read on and reserved the claimed length.
+#[test]
+fn a_record_after_a_footer_inside_a_chunk_is_an_error_not_an_allocation() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz/log_reader-chunk-size-8eb.mcap");
+    let bytes = std::fs::read(&p).unwrap();
+    let e = read_mcap_bytes(&p, &bytes).unwrap_err();
+    let ReadError::Damaged { error, .. } = &e else {
+        panic!("{e:?}")
+    };
+    assert_eq!(error.chunk, Some(34), "{e}");
+    assert!(error.message.contains("claims"), "{e}");
+    let largest = LARGEST.load(Ordering::Relaxed);
+    assert!(largest < BOUND, "an allocation of {largest} bytes");
+    println!("{e}; largest allocation so far {largest} bytes");
+}

@@ -396,7 +396,8 @@ pub struct RawRecord<'a> {
 /// after the magic, `base` being the offset of `buf[0]` for messages),
 /// checking each record's length against the buffer and its fields with
 /// [`check_record`], and calling `visit` with every record that passes.
-/// Stops at the end of the buffer, after a Footer, or at the first error.
+/// Stops at the end of the buffer, after a top-level Footer, or at the
+/// first error.
 pub fn walk_records<'a>(
     buf: &'a [u8],
     base: u64,
@@ -442,7 +443,11 @@ pub fn walk_records<'a>(
             body,
         })?;
         pos += RECORD_HEADER + len as usize;
-        if opcode == op::FOOTER {
+        // The file's records end at its Footer. Inside a chunk a Footer is
+        // just a (misplaced) record: the `mcap` crate reads on past it, so
+        // the walk must check what follows too (a fuzz finding: a chunk
+        // with a Footer and then a record claiming 8·10¹⁸ bytes).
+        if opcode == op::FOOTER && chunk.is_none() {
             break;
         }
     }
