@@ -139,7 +139,11 @@ def main():
                "crate parses it, for the log reader and for `sbw log recover`; both inputs are regression "
                "tests in `crates/sbw-can/tests/fuzz_regressions.rs` (refused with an error naming the record "
                "and its offset, the largest allocation asserted below 8 MiB), with a unit test per record "
-               "kind with a lying length. The `log_reader` row is a run with the guard in place.\n")
+               "kind with a lying length. A third input was found by 4·10⁶ runs with the guard in place "
+               "(the `log_reader` row marked as a finding): a chunk whose records hold a Footer and, after it, "
+               "a record claiming 8·10¹⁸ bytes — the guard stopped its walk at the Footer inside the chunk, "
+               "the crate read on. **Fixed** (the walk stops only at a top-level Footer) and a regression "
+               "test; the other `log_reader` row is the run after that fix.\n")
 
     out.append("## 3. Fault reactions (hardware-in-the-loop on the virtual bus)\n")
     fr = ROOT / "target" / "tmp" / "fault_reactions.md"
