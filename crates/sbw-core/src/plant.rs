@@ -405,20 +405,10 @@ impl<T: Real, const M: usize, const P: usize> OversampledPlant<T, M, P> {
     /// output at the start of the period. `x ← Φ x + Σ_i Γ_i u[i]` when
     /// `n ≤` [`PERIOD_MAP_SUBSTEPS`], sub-step by sub-step above.
     #[inline]
-    pub fn step_with(&mut self, mut input: impl FnMut(u32) -> [T; M]) -> [T; P] {
-        let mut y = None;
+    pub fn step_with(&mut self, input: impl FnMut(u32) -> [T; M]) -> [T; P] {
         let x0 = self.plant.x;
-        let (c, d) = (self.plant.model.c, self.plant.model.d);
-        self.advance_with(|i| {
-            let u = input(i);
-            if i == 0 {
-                let u0 = SVector::<T, M>::from_column_slice(&u);
-                y = Some(c * x0 + d * u0);
-            }
-            u
-        });
-        // `advance_with` calls `input(0)` first, always.
-        y.map_or([T::zero(); P], Into::into)
+        let u0 = SVector::<T, M>::from(self.advance_with(input));
+        (self.plant.model.c * x0 + self.plant.model.d * u0).into()
     }
 
     /// [`OversampledPlant::step_with`] without forming the output (for a
