@@ -14,9 +14,9 @@
 #![allow(dead_code)] // each includer uses a different subset
 
 use dsp_process::SplitProcess;
-use sbw::core::driver::SplitMix64;
 use sbw::core::filter::{BiquadCoeffs, Df1, Df2t, Section};
 use sbw::core::params::Params;
+use sbw::core::rng::SplitMix64;
 use sbw::core::Real;
 
 /// One sample in, one out.

@@ -24,7 +24,7 @@
 //!   sub-step through the period map (`Φ x + Σ Γ_i u_i`, what the loop
 //!   runs) and the same stepped sub-step by sub-step;
 //! - `driver`, `sensors` — the simulated world's inputs: one sub-step
-//!   sample, and a period's 10 in one `Driver::sample_many` call;
+//!   sample, and a period's 10 in one `VirtualDriver::sample_many` call;
 //! - `controller` — each controller's `step` (open loop (9), torque (13),
 //!   position (25)/(29); `haptic` steps all three: active + two tracking);
 //! - `closed_loop` — one period of `sim::ClosedLoop` (sensors, controller,
@@ -39,22 +39,25 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkGroup, Criterion};
-use sbw::core::analysis::bandwidth::{controller_bandwidth, Controller as BwController};
-use sbw::core::analysis::calibrate;
-use sbw::core::analysis::loops::{self, Loop, LoopSpec};
-use sbw::core::analysis::margins::{self, all_loop_margins};
-use sbw::core::analysis::{Arm, Domain};
+use sbw::analysis::bandwidth::{controller_bandwidth, Controller as BwController};
+use sbw::analysis::calibrate;
+use sbw::analysis::loops::{self, Loop, LoopSpec};
+use sbw::analysis::margins::{self, all_loop_margins};
+use sbw::analysis::sim::{self, ClosedLoop, Law, Options};
+use sbw::analysis::{Arm, Domain};
 use sbw::core::control::{
     Controller, Haptic, Kind, Limits, Measurement, OpenLoop, PositionControl, TorqueControl,
 };
-use sbw::core::driver::{Driver, Excitation, SplitMix64};
 use sbw::core::filter::{BiquadCoeffs, Df1, Df2t, Section, Svf};
 use sbw::core::params::Params;
 use sbw::core::plant::{self, Config, DiscretePlant, OversampledPlant};
 use sbw::core::reference::{Reference, ReferenceFilter};
 use sbw::core::sensor::Sensors;
-use sbw::core::sim::{self, ClosedLoop, Law, Options};
 use sbw::core::Real;
+use sbw::core::{
+    excitation::{Excitation, VirtualDriver},
+    rng::SplitMix64,
+};
 
 mod compare;
 use compare::Step;
@@ -268,7 +271,7 @@ fn world_inputs(c: &mut Criterion) {
     let dt = p.ts / 10.0;
     let mut g = fast_group(c, "driver");
     for (name, ex) in EXCITATIONS {
-        let mut d = Driver::new(ex, 0, dt).unwrap();
+        let mut d = VirtualDriver::new(ex, 0, dt).unwrap();
         let mut k = 0u64;
         g.bench_function(format!("sample/{name}"), |b| {
             b.iter(|| {
@@ -281,7 +284,7 @@ fn world_inputs(c: &mut Criterion) {
             })
         });
         // A period's 10 sub-steps in one call, as the closed loop samples.
-        let mut d = Driver::new(ex, 0, dt).unwrap();
+        let mut d = VirtualDriver::new(ex, 0, dt).unwrap();
         let mut k = 0u64;
         let mut buf = [(0.0, 0.0); 10];
         g.bench_function(format!("sample_many_10/{name}"), |b| {
@@ -560,7 +563,7 @@ fn write_meta(phase: &str) {
         ("Df1<f32>", size_of::<Df1<f32>>()),
         ("Svf<f32>", size_of::<Svf<f32>>()),
         ("Measurement<f32>", size_of::<Measurement<f32>>()),
-        ("Driver", size_of::<Driver>()),
+        ("VirtualDriver", size_of::<VirtualDriver>()),
         ("ClosedLoop<f64>", size_of::<ClosedLoop<f64>>()),
         ("BiquadCoeffs (f64 design)", size_of::<BiquadCoeffs>()),
     ];

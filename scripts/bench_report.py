@@ -272,7 +272,7 @@ def breakdown(est: dict[str, Est]) -> list[str]:
         "\n### Where a closed-loop period goes\n",
         "Medians of the separately timed parts next to the measured period "
         "(`closed_loop/step/torque/f64/<excitation>`); the driver is sampled at the 10 sub-steps in one "
-        "`Driver::sample_many` call. "
+        "`VirtualDriver::sample_many` call. "
         "The rest is the loop's own bookkeeping (the logged `Sample`, the drive limit, `World::state`).\n",
         "| part | " + " | ".join(excitations) + " |",
         "|---|" + "---:|" * len(excitations),

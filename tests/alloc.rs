@@ -13,7 +13,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sbw::core::control::{Controller, Haptic, Kind, Limits, Measurement};
-use sbw::core::driver::Excitation;
+use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::{self, Config, DiscretePlant, OversampledPlant};
 use sbw::core::reference::Reference;

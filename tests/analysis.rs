@@ -1,4 +1,4 @@
-//! The linear analysis (`sbw::core::analysis`) against python-control and
+//! The linear analysis (`sbw::analysis`) against python-control and
 //! scipy: golden data written by `tests/data/gen_analysis.py`
 //! (`tests/data/golden_analysis/loops.json`; the generator builds every loop
 //! independently from the SPEC's equations).
@@ -24,10 +24,10 @@ use std::path::PathBuf;
 use proptest::prelude::*;
 use serde::Deserialize;
 
-use sbw::core::analysis::bandwidth::bandwidth_of;
-use sbw::core::analysis::loops::{self, Loop, LoopSpec};
-use sbw::core::analysis::margins::{self, Margins};
-use sbw::core::analysis::{AnalysisError, Arm, Domain};
+use sbw::analysis::bandwidth::bandwidth_of;
+use sbw::analysis::loops::{self, Loop, LoopSpec};
+use sbw::analysis::margins::{self, Margins};
+use sbw::analysis::{AnalysisError, Arm, Domain};
 use sbw::core::nalgebra::Complex;
 use sbw::core::params::{
     ArmParams, Gains, Params, PlantParams, PositionGains, ReferenceParams, TorqueGains,
@@ -418,7 +418,7 @@ fn bad_parameters_are_reported_not_panicked() {
 /// (`cargo test --test analysis start_preset -- --nocapture`).
 #[test]
 fn start_preset_figures() {
-    use sbw::core::analysis::{bandwidth, bounds, closedloop, limits};
+    use sbw::analysis::{bandwidth, bounds, closedloop, limits};
     use sbw::core::control::Kind;
     let p = Params::start();
     println!(

@@ -3,8 +3,8 @@
 
 use std::process::Command;
 
-use sbw::core::analysis::loops::{closed_loop, Loop, LoopSpec};
-use sbw::core::analysis::{Arm, Domain};
+use sbw::analysis::loops::{closed_loop, Loop, LoopSpec};
+use sbw::analysis::{Arm, Domain};
 use sbw::core::params::Params;
 use serde_json::Value;
 

@@ -10,17 +10,17 @@
 //! value is 0, so they are checked as limits in `analysis::limits`
 //! (tests/analysis.rs), not by simulation.
 
-use sbw::core::analysis::closedloop::tracking;
-use sbw::core::analysis::{Arm, Domain};
+use sbw::analysis::closedloop::tracking;
+use sbw::analysis::sim::{self, ClosedLoop, Law, Options};
+use sbw::analysis::sysid::frf::h1;
+use sbw::analysis::sysid::Welch;
+use sbw::analysis::{Arm, Domain};
 use sbw::core::control::{Haptic, Kind};
-use sbw::core::driver::Excitation;
+use sbw::core::excitation::Excitation;
 use sbw::core::nalgebra::Complex;
 use sbw::core::params::{Params, DEFAULT_PRESET};
 use sbw::core::plant::Config;
 use sbw::core::sensor::Sensors;
-use sbw::core::sim::{self, ClosedLoop, Law, Options};
-use sbw::core::sysid::frf::h1;
-use sbw::core::sysid::Welch;
 use sbw::core::Real;
 
 fn linear_options() -> Options {

@@ -16,13 +16,14 @@
 //!
 //! Each test prints its table (`cargo test --test identify -- --nocapture`).
 
-use sbw::core::driver::{Excitation, SplitMix64};
+use sbw::analysis::sim::{self, ClosedLoop, Law, Options, Trace, CHANNELS};
+use sbw::analysis::sysid::plan::{Identified, MotorModel, Plan, Signal};
+use sbw::analysis::sysid::{self, WheelSide};
+use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
+use sbw::core::rng::SplitMix64;
 use sbw::core::sensor::Sensors;
-use sbw::core::sim::{self, ClosedLoop, Law, Options, Trace, CHANNELS};
-use sbw::core::sysid::plan::{Identified, MotorModel, Plan, Signal};
-use sbw::core::sysid::{self, WheelSide};
 
 /// Random cases per test.
 const N_CASES: u64 = 10;

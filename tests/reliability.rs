@@ -17,9 +17,10 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use sbw::core::control::{Controller, Haptic, Kind, Limits, Measurement};
-use sbw::core::driver::{Excitation, SplitMix64};
+use sbw::core::excitation::Excitation;
 use sbw::core::params::{Params, DEFAULT_PRESET};
 use sbw::core::plant::Config;
+use sbw::core::rng::SplitMix64;
 use sbw::core::sim::{ClosedLoop, Law, Options};
 use sbw::core::Real;
 

@@ -16,7 +16,7 @@
 //! by [`FohPlant`] (sbw-core's ZOH of the input-augmented plant; checked
 //! against `OversampledPlant` with 20 sub-steps): the motor torque is held
 //! for the period (zero-order hold, as the drive holds it), the driver's
-//! excitation (`Driver`, band-limited noise) and the wheel disturbance are
+//! excitation (`VirtualDriver`, band-limited noise) and the wheel disturbance are
 //! smooth (linear between samples). A sensor (`Sensors`) reads the state at
 //! the start of a period; the motor command computed from that reading is
 //! held over the period that starts then (no extra transport delay,
@@ -29,16 +29,19 @@ use std::sync::OnceLock;
 
 use serde::Deserialize;
 
+use sbw::analysis::sysid::{
+    self, Detrend, Fit, FitOptions, InputHold, Model, Rate, ReferenceLaw, Scaling, SysIdError,
+    Welch, WheelSide, Window,
+};
 use sbw::core::discretize::zoh;
-use sbw::core::driver::{Driver, Excitation, SplitMix64};
 use sbw::core::nalgebra::{Complex, DMatrix};
 use sbw::core::params::Params;
 use sbw::core::plant::{self, out, OversampledPlant};
 use sbw::core::sensor::{quantise, Sensors};
 use sbw::core::statespace::StateSpace;
-use sbw::core::sysid::{
-    self, Detrend, Fit, FitOptions, InputHold, Model, Rate, ReferenceLaw, Scaling, SysIdError,
-    Welch, WheelSide, Window,
+use sbw::core::{
+    excitation::{Excitation, VirtualDriver},
+    rng::SplitMix64,
 };
 
 // ---------------------------------------------------------------------------
@@ -410,14 +413,14 @@ fn foh_plant_matches_oversampled_plant() {
 }
 
 /// The drivers' sample time [s]: the excitations (band-limited to 8–20 Hz)
-/// are generated at 200 Hz by `Driver` and interpolated linearly in between
+/// are generated at 200 Hz by `VirtualDriver` and interpolated linearly in between
 /// (a smooth, first-order-hold input; generating them at 1 kHz would double
 /// the debug-mode test time, the noise generator being the slowest part).
 const DRIVER_DT: f64 = 5e-3;
 
-/// A `Driver` sampled every [`DRIVER_DT`], interpolated linearly.
+/// A `VirtualDriver` sampled every [`DRIVER_DT`], interpolated linearly.
 struct SmoothDriver {
-    drv: Driver,
+    drv: VirtualDriver,
     k: u64,
     a: (f64, f64),
     b: (f64, f64),
@@ -425,7 +428,7 @@ struct SmoothDriver {
 
 impl SmoothDriver {
     fn new(ex: Excitation, seed: u64) -> Self {
-        let mut drv = Driver::new(ex, seed, DRIVER_DT).unwrap();
+        let mut drv = VirtualDriver::new(ex, seed, DRIVER_DT).unwrap();
         let a = drv.sample(0.0);
         let b = drv.sample(DRIVER_DT);
         SmoothDriver { drv, k: 0, a, b }

@@ -1,4 +1,4 @@
-//! Gain design (`sbw::core::analysis::tune`), checked with the independent
+//! Gain design (`sbw::analysis::tune`), checked with the independent
 //! analysis code: every number below is recomputed from the tuned
 //! parameters with `margins::loop_margins`, `bandwidth::loop_bandwidth_hz`
 //! and closed-loop eigenvalues, not read from the tuner's report.
@@ -12,13 +12,13 @@
 //! * an infeasible request gives `Infeasible` with a closest design that is
 //!   stable and whose reported margins are the analysis code's.
 
-use sbw::core::analysis::bandwidth::{loop_bandwidth_hz, Controller};
-use sbw::core::analysis::bounds;
-use sbw::core::analysis::closedloop::{contact_margins, haptic_loop};
-use sbw::core::analysis::loops::{closed_loop, Loop, LoopSpec};
-use sbw::core::analysis::margins::loop_margins;
-use sbw::core::analysis::tune::{self, Kd2Rule, Outcome, PositionStructure, Request, TuneError};
-use sbw::core::analysis::{Arm, Domain};
+use sbw::analysis::bandwidth::{loop_bandwidth_hz, Controller};
+use sbw::analysis::bounds;
+use sbw::analysis::closedloop::{contact_margins, haptic_loop};
+use sbw::analysis::loops::{closed_loop, Loop, LoopSpec};
+use sbw::analysis::margins::loop_margins;
+use sbw::analysis::tune::{self, Kd2Rule, Outcome, PositionStructure, Request, TuneError};
+use sbw::analysis::{Arm, Domain};
 use sbw::core::control::Kind;
 use sbw::core::params::{Params, ReferenceParams};
 

@@ -7,12 +7,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use sbw::core::analysis::bandwidth::{controller_bandwidth, loop_bandwidth_hz, Controller};
-use sbw::core::analysis::calibrate::{self, Target};
-use sbw::core::analysis::closedloop::{contact_margins, haptic_loop};
-use sbw::core::analysis::loops::{Loop, LoopSpec};
-use sbw::core::analysis::margins::{all_loop_margins, loop_margins, LoopMargins};
-use sbw::core::analysis::{Arm, Domain};
+use sbw::analysis::bandwidth::{controller_bandwidth, loop_bandwidth_hz, Controller};
+use sbw::analysis::calibrate::{self, Target};
+use sbw::analysis::closedloop::{contact_margins, haptic_loop};
+use sbw::analysis::loops::{Loop, LoopSpec};
+use sbw::analysis::margins::{all_loop_margins, loop_margins, LoopMargins};
+use sbw::analysis::{Arm, Domain};
 use sbw::core::control::Kind;
 use sbw::core::nalgebra::Complex;
 use sbw::core::params::Params;
@@ -341,7 +341,7 @@ fn markdown(
         s,
         "The paper publishes no plant, reference or gain values; the parameters below are \
          calibrated inside the SPEC §7 physical ranges (see `Params::chugh2018` and \
-         `sbw_core::analysis::calibrate`). Targets are judged on the continuous design, as \
+         `sbw_analysis::calibrate`). Targets are judged on the continuous design, as \
          the paper's analysis is continuous; the discrete implementation (ZOH plant, \
          T_s = {} s, 0 or 1 sample of command delay) is listed beside it.\n",
         p.ts
@@ -521,7 +521,7 @@ fn sweep(p: &Params, s: Sweep) -> Result<String, Error> {
             let hz: Vec<f64> = (0..121)
                 .map(|i| 10f64.powf(-1.0 + 3.0 * i as f64 / 120.0))
                 .collect();
-            let gref = sbw::core::analysis::blocks::g_ref(p, Domain::Continuous)?;
+            let gref = sbw::analysis::blocks::g_ref(p, Domain::Continuous)?;
             for k in Kind::ALL {
                 let hl = haptic_loop(p, k, Arm::Rigid, Domain::Continuous, 0)?;
                 for &f in &hz {

@@ -16,7 +16,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use sbw::core::sim;
+use sbw::analysis::sim;
 
 use super::run::{hil_session, hil_trace, MotorArg, RIG_EXCITATION};
 use super::simulate::{

@@ -1,7 +1,7 @@
 //! `sbw identify`: the feedback motor's `J_mot`, `b_mot` from a logged run
 //! of one of the paper's three tests (§II.C–D, Fig. 2): H1 with Welch
 //! spectra, the coherence gate (γ² ≥ 0.95 by default) and the weighted
-//! gain/phase fit of `sbw_core::sysid`, with 95 % confidence intervals.
+//! gain/phase fit of `sbw_analysis::sysid`, with 95 % confidence intervals.
 //!
 //! What each test needs from the log (an `sbw simulate` MCAP or CSV log, or
 //! a rig log with the same channels and metadata keys):
@@ -24,12 +24,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use sbw::analysis::calibrate;
+use sbw::analysis::margins::all_loop_margins;
+use sbw::analysis::sysid::plan::{Identified, MotorModel, Plan, Signal, TestKind};
+use sbw::analysis::sysid::{SysIdError, WheelSide};
 use sbw::can::log::read::{self, LogData};
-use sbw::core::analysis::calibrate;
-use sbw::core::analysis::margins::all_loop_margins;
 use sbw::core::params::Params;
-use sbw::core::sysid::plan::{Identified, MotorModel, Plan, Signal, TestKind};
-use sbw::core::sysid::{SysIdError, WheelSide};
 
 use super::{analyze, load_params, Error};
 
@@ -392,7 +392,7 @@ fn explain(e: SysIdError, plan: &Plan, n: usize, log: &Path) -> Error {
 /// 5 Hz, worst case over J_arm). A target the identified plant cannot
 /// reach keeps that controller's present gains, and says so.
 fn retune(p: Params) -> Result<Params, Error> {
-    use sbw::core::analysis::tune::{tune_params, Request};
+    use sbw::analysis::tune::{tune_params, Request};
     let mut out = p;
     for (name, req) in [
         ("torque", Request::torque(35.0, 12.0)),
@@ -500,7 +500,7 @@ pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
 }
 
 fn model_name(plan: &Plan) -> &'static str {
-    use sbw::core::sysid::Test;
+    use sbw::analysis::sysid::Test;
     match plan.model.test {
         Test::Passive => "(5) theta_mot/M_tb = 1/(J s^2 + b s)",
         Test::Reference(_) => {
@@ -511,7 +511,7 @@ fn model_name(plan: &Plan) -> &'static str {
     }
 }
 
-fn rel(e: &sbw::core::sysid::Estimate) -> f64 {
+fn rel(e: &sbw::analysis::sysid::Estimate) -> f64 {
     100.0 * (e.ci95[1] - e.ci95[0]) / 2.0 / e.value.abs()
 }
 

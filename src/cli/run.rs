@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use clap::{Args, ValueEnum};
+use sbw::analysis::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
 use sbw::can::bus::{CanBus, SocketCanBus, Tap, VirtualBus};
 use sbw::can::clock::{Clock, RtClock, SimClock};
 use sbw::can::codec::odrive::NodeId;
@@ -36,10 +37,9 @@ use sbw::can::logger::{Logger, LoggerConfig};
 use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
 use sbw::can::supervisor::{SafeState, SupervisorConfig};
 use sbw::core::control::{Controller, Haptic, Kind, Limits};
-use sbw::core::driver::Excitation;
+use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
-use sbw::core::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
 
 use super::{load_params, Error};
 

@@ -5,12 +5,12 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use sbw::analysis::sim::{self, ClosedLoop, Law, Metrics, Options, Trace, CHANNELS};
 use sbw::can::log::{Channel, Log};
 use sbw::core::control::{Haptic, Kind, Limits};
-use sbw::core::driver::Excitation;
+use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
-use sbw::core::sim::{self, ClosedLoop, Law, Metrics, Options, Trace, CHANNELS};
 
 use super::{load_params, Error};
 

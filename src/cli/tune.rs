@@ -1,6 +1,6 @@
 //! `sbw tune`: gain design of the torque or position controller to a
 //! worst-case inner-loop phase margin and bandwidth over the arm grid
-//! (`sbw_core::analysis::tune`). Prints the gains and the verified margins
+//! (`sbw_analysis::tune`). Prints the gains and the verified margins
 //! table (the table of `sbw analyze`), or the infeasibility report with the
 //! closest reachable design; `--json` for a machine-readable form; `--out`
 //! writes the tuned parameter set as TOML (loadable by `--params`).
@@ -12,11 +12,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use sbw::core::analysis::bandwidth::Controller;
-use sbw::core::analysis::tune::{
-    self, BoundPolicy, Design, Kd2Rule, KiRule, Outcome, Report, Request,
-};
-use sbw::core::analysis::Domain;
+use sbw::analysis::bandwidth::Controller;
+use sbw::analysis::tune::{self, BoundPolicy, Design, Kd2Rule, KiRule, Outcome, Report, Request};
+use sbw::analysis::Domain;
 
 use super::analyze::{jstr, list, loop_json, loop_table, num, num_opt, opt, setting};
 use super::{load_params, Error};

@@ -22,7 +22,7 @@ use sbw_can::hil::{
     VirtualSensoWheel,
 };
 use sbw_can::CanFrame;
-use sbw_core::driver::Excitation;
+use sbw_core::excitation::Excitation;
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sim::Options;

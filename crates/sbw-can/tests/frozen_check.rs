@@ -13,7 +13,7 @@ use sbw_can::driver::{SensoWheel, SensoWheelConfig};
 use sbw_can::hil::{HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualSensoWheel};
 use sbw_can::supervisor::{FaultReason, SupervisorConfig};
 use sbw_core::control::{Haptic, Kind, Limits};
-use sbw_core::driver::Excitation;
+use sbw_core::excitation::Excitation;
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sim::Options;

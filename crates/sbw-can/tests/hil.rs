@@ -47,7 +47,7 @@ use sbw_can::hil::{
 };
 use sbw_can::supervisor::{SafeState, SupervisorConfig};
 use sbw_core::control::{Haptic, Kind, Limits};
-use sbw_core::driver::Excitation;
+use sbw_core::excitation::Excitation;
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sim::{ClosedLoop, Law, Options, Sample};

@@ -13,8 +13,8 @@ use std::time::Duration;
 use sbw_can::driver::{DriveStatus, Feedback, PowerState};
 use sbw_can::supervisor::{Observation, SafeState, Supervisor, SupervisorConfig};
 use sbw_core::control::{Controller, Haptic, Kind, Limits, Measurement};
-use sbw_core::driver::SplitMix64;
 use sbw_core::params::Params;
+use sbw_core::rng::SplitMix64;
 
 fn adversarial(rng: &mut SplitMix64, scale: f64, flip: &mut f64) -> f64 {
     let u = rng.uniform() * 2.0 - 1.0;

@@ -14,13 +14,13 @@
 //! | [`freqresp`] | frequency responses from state space (complex LU), continuous and discrete |
 //! | [`filter`] | biquad design by the bilinear transform, realisations, SOS cascades |
 //! | [`reference`](mod@crate::reference) | the steering-feel reference `G_ref` (7) and its filtered inverse `G_ref⁻¹F` (8) |
-//! | `analysis` (std) | loop transfer functions, margins, bandwidth, stability bounds (SPEC §5) |
 //! | [`control`] | the three haptic controllers: open loop (9), torque (13), position (25)/(29) |
-//! | [`driver`] | the virtual driver's excitation: step, sine, chirp, multisine, band-limited noise |
+//! | [`excitation`] | the human driver's input: step, sine, chirp, multisine, band-limited noise ([`excitation::VirtualDriver`]) |
+//! | [`rng`] | SplitMix64, the seeded generator of sensor noise and driver noise |
 //! | [`linalg`] | small dense solves generic over fixed and dynamic sizes |
 //! | [`real`] | the per-sample scalar type (`f32` / `f64`) |
 //! | [`sensor`] | encoder and torque-sensor quantisation and noise |
-//! | [`sim`] | the closed-loop simulator: plant, sensors, control law, delay, virtual driver |
+//! | [`sim`] | the per-step closed-loop world: plant, sensors, control law, delay, virtual driver |
 //! | [`poly`] | small polynomial helpers: Routh–Hurwitz tests, quartic factorisation |
 //!
 //! ## Conventions
@@ -60,11 +60,9 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN, `x <= 0.0` is not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-#[cfg(feature = "std")]
-pub mod analysis;
 pub mod control;
 pub mod discretize;
-pub mod driver;
+pub mod excitation;
 pub mod filter;
 pub mod freqresp;
 pub mod linalg;
@@ -73,11 +71,10 @@ pub mod plant;
 pub mod poly;
 pub mod real;
 pub mod reference;
+pub mod rng;
 pub mod sensor;
 pub mod sim;
 pub mod statespace;
-#[cfg(feature = "std")]
-pub mod sysid;
 
 /// The linear-algebra crate of the public API (`SMatrix`, `Complex`), re-exported so
 /// users share one version.

@@ -12,7 +12,7 @@
 //! assert!((th - 0.1).abs() <= 0.5 * 0.009_f64.to_radians());
 //! ```
 
-use crate::driver::SplitMix64;
+use crate::rng::SplitMix64;
 
 /// Round to the nearest multiple of `step` (mid-tread); `step <= 0` passes
 /// the value through.

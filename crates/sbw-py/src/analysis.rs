@@ -1,6 +1,6 @@
 //! Linear analysis (SPEC §5) from Python: the loop transfer functions of
-//! [`sbw_core::analysis::loops`] and the contact loop `L_d` (24) of
-//! [`sbw_core::analysis::closedloop`], their frequency responses, state
+//! [`sbw_analysis::loops`] and the contact loop `L_d` (24) of
+//! [`sbw_analysis::closedloop`], their frequency responses, state
 //! spaces, margins and closed-loop bandwidths, and the tracking functions.
 //!
 //! Names are parsed here into plain Rust values ([`LoopName`], [`Arm`],
@@ -11,11 +11,11 @@ use nalgebra::Complex;
 use pyo3::exceptions::PyValueError;
 use pyo3::PyErr;
 
-use sbw_core::analysis::bandwidth::{bandwidth_of, Controller};
-use sbw_core::analysis::closedloop::{self, HapticLoop, Tracking};
-use sbw_core::analysis::loops::{self, Loop, LoopSpec, MAX_DELAY_SAMPLES};
-use sbw_core::analysis::margins::{self, Margins};
-use sbw_core::analysis::{AnalysisError, Arm, Domain, Lti};
+use sbw_analysis::bandwidth::{bandwidth_of, Controller};
+use sbw_analysis::closedloop::{self, HapticLoop, Tracking};
+use sbw_analysis::loops::{self, Loop, LoopSpec, MAX_DELAY_SAMPLES};
+use sbw_analysis::margins::{self, Margins};
+use sbw_analysis::{AnalysisError, Arm, Domain, Lti};
 use sbw_core::control::Kind;
 use sbw_core::params::Params;
 

@@ -21,9 +21,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use sbw_analysis::sim::Trace;
 use sbw_core::params::{Params, PRESETS};
 use sbw_core::plant::{self, Config};
-use sbw_core::sim::Trace;
 use sbw_core::statespace::StateSpace;
 
 pub mod analysis;

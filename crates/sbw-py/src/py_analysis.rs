@@ -8,9 +8,9 @@ use numpy::{Complex64, IntoPyArray, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use sbw_core::analysis::closedloop::haptic_loop;
-use sbw_core::analysis::margins::Margins;
-use sbw_core::analysis::{bandwidth, Arm, Domain, Lti};
+use sbw_analysis::closedloop::haptic_loop;
+use sbw_analysis::margins::Margins;
+use sbw_analysis::{bandwidth, Arm, Domain, Lti};
 use sbw_core::control::Kind;
 
 use crate::analysis::{self as an, analysis_error, Setting};
@@ -698,7 +698,7 @@ pub fn fig6<'py>(
 pub fn targets<'py>(py: Python<'py>, params: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
     let p = params::parse(params)?;
     let rows = py
-        .detach(move || sbw_core::analysis::calibrate::targets(&p))
+        .detach(move || sbw_analysis::calibrate::targets(&p))
         .map_err(analysis_error)?;
     let out = PyList::empty(py);
     for t in rows {

@@ -8,7 +8,7 @@ use numpy::{Complex64, IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use sbw_core::sysid::{self, Frf, Welch};
+use sbw_analysis::sysid::{self, Frf, Welch};
 
 use crate::arrays;
 use crate::error::ArgError;

@@ -17,12 +17,12 @@ use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyString};
 
+use sbw_analysis::sim::{ClosedLoop, Law, Options, SimError, Trace};
 use sbw_core::control::{Haptic, Kind, Limits};
-use sbw_core::driver::{Excitation, MAX_TONES};
+use sbw_core::excitation::{Excitation, MAX_TONES};
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sensor::Sensors;
-use sbw_core::sim::{ClosedLoop, Law, Options, SimError, Trace};
 use sbw_core::Real;
 
 use crate::error::{one_of, ArgError};

@@ -1,14 +1,14 @@
 //! The data of the paper's Figs. 4b, 4c, 5 and 6, computed with the same
-//! `sbw_core::analysis` calls as `sbw analyze --sweep` (`src/cli/analyze.rs`)
+//! `sbw_analysis` calls as `sbw analyze --sweep` (`src/cli/analyze.rs`)
 //! and on the same default grids, returned as arrays.
 
 use nalgebra::Complex;
 
-use sbw_core::analysis::bandwidth::loop_bandwidth_hz;
-use sbw_core::analysis::closedloop::{contact_margins, haptic_loop};
-use sbw_core::analysis::loops::{Loop, LoopSpec};
-use sbw_core::analysis::margins::loop_margins;
-use sbw_core::analysis::{blocks, AnalysisError, Arm, Domain};
+use sbw_analysis::bandwidth::loop_bandwidth_hz;
+use sbw_analysis::closedloop::{contact_margins, haptic_loop};
+use sbw_analysis::loops::{Loop, LoopSpec};
+use sbw_analysis::margins::loop_margins;
+use sbw_analysis::{blocks, AnalysisError, Arm, Domain};
 use sbw_core::control::Kind;
 use sbw_core::params::Params;
 
@@ -168,9 +168,9 @@ mod tests {
     fn fig4b_at_the_preset_arm_is_the_controller_bandwidth() {
         let p = Params::start();
         let [t, q] = fig4b(&p, &[p.arm.j_arm]).unwrap();
-        let bt = sbw_core::analysis::bandwidth::controller_bandwidth(
+        let bt = sbw_analysis::bandwidth::controller_bandwidth(
             &p,
-            sbw_core::analysis::bandwidth::Controller::Torque,
+            sbw_analysis::bandwidth::Controller::Torque,
             Arm::Rigid,
             Domain::Continuous,
             0,

@@ -1,6 +1,6 @@
 //! System identification (SPEC §6, paper §II.C–D) from Python: Welch
 //! spectra in scipy's conventions, the H1 estimate and the weighted
-//! gain/phase fit of `J_mot`, `b_mot` of [`sbw_core::sysid`].
+//! gain/phase fit of `J_mot`, `b_mot` of [`sbw_analysis::sysid`].
 //!
 //! Argument names follow `scipy.signal.csd` (`fs`, `nperseg`, `noverlap`,
 //! `nfft`, `window`, `detrend`, `scaling`); [`SysIdError`]s become
@@ -10,7 +10,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
-use sbw_core::sysid::{
+use sbw_analysis::sysid::{
     Criterion, Detrend, FitOptions, InputHold, Model, Rate, ReferenceLaw, Scaling, SysIdError,
     Welch, WheelSide, Window,
 };

@@ -162,7 +162,7 @@ def plant(j: float, b: float) -> Any:
 
 def run_test(test: str, p: Any, sensors: str, seed: int) -> dict[str, Any]:
     """One identification experiment, simulated and fitted (module docs of
-    ``sbw_core::sysid`` and ``tests/sysid.rs`` for the set-up)."""
+    ``sbw_analysis::sysid`` and ``tests/sysid.rs`` for the set-up)."""
     noise = {"torque_noise": 5e-3, "angle_noise": 1e-4} if sensors == "rig" else {}
     if test == "passive":
         # (a) motor off, the driver excites through the arm's impedance;
@@ -207,7 +207,7 @@ def test_identification_recovers_known_motor_parameters(test: str) -> None:
 
 def test_lumped_motor_test_identifies_the_total_inertia() -> None:
     # (c) in the paper's form −1/(J s² + b s): below the torsion mode it
-    # measures J_mot + J_s, b_mot + b_s (sbw_core::sysid::models docs), on a
+    # measures J_mot + J_s, b_mot + b_s (sbw_analysis::sysid::models docs), on a
     # light wheel and stiff bar where that band is wide enough (1.2-3.25 Hz).
     j, b = 0.0045, 0.09
     p = plant(j, b)

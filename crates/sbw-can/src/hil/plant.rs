@@ -3,12 +3,12 @@
 //! outside (from a virtual drive) instead of from a control law.
 //!
 //! This is [`sbw_core::sim::ClosedLoop`] with the law cut out: the same
-//! [`World`], [`Driver`] and [`Sensors`], built and sampled in the same
+//! [`World`], [`VirtualDriver`] and [`Sensors`], built and sampled in the same
 //! order (driver sampled at every ZOH sub-step, sensor noise reseeded from
 //! the seed the same way), so a closed loop through the bus can be compared
 //! with the direct simulation sample for sample.
 
-use sbw_core::driver::{Driver, Excitation};
+use sbw_core::excitation::{Excitation, VirtualDriver};
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sensor::{quantise, Sensors};
@@ -19,7 +19,7 @@ use sbw_core::sim::{Options, PlantState, SimError, WheelInput, World};
 pub struct PlantSim {
     world: World,
     config: Config,
-    driver: Driver,
+    driver: VirtualDriver,
     sensors: Sensors,
     drive_limit: f64,
     ts: f64,
@@ -54,7 +54,7 @@ impl PlantSim {
         Ok(PlantSim {
             world: World::new(p, config, options.oversampling)?,
             config,
-            driver: Driver::new(excitation, seed, p.ts / f64::from(options.oversampling))?,
+            driver: VirtualDriver::new(excitation, seed, p.ts / f64::from(options.oversampling))?,
             sensors,
             drive_limit: options.drive_limit,
             ts: p.ts,

@@ -337,7 +337,7 @@ impl<B: CanBus> Rig<B> {
 /// use sbw_can::clock::{Clock, SimClock};
 /// use sbw_can::driver::{MotorDriver, SensoWheel, SensoWheelConfig};
 /// use sbw_can::hil::{HilBus, PlantSim, PlantStart, VirtualDrive, VirtualSensoWheel};
-/// use sbw_core::driver::Excitation;
+/// use sbw_core::excitation::Excitation;
 /// use sbw_core::params::Params;
 /// use sbw_core::plant::Config;
 /// use sbw_core::sim::Options;

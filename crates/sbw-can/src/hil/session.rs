@@ -173,7 +173,7 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
     /// # use sbw_can::hil::{HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualSensoWheel};
     /// # use sbw_can::supervisor::{SafeState, SupervisorConfig};
     /// # use sbw_core::control::{Haptic, Kind, Limits};
-    /// # use sbw_core::driver::Excitation;
+    /// # use sbw_core::excitation::Excitation;
     /// # use sbw_core::params::Params;
     /// # use sbw_core::plant::Config;
     /// # use sbw_core::sim::Options;

@@ -3,7 +3,7 @@
 //! reached before the injection.
 
 use sbw_core::control::Kind;
-use sbw_core::driver::Excitation;
+use sbw_core::excitation::Excitation;
 
 /// When, in the closed loop, the fault comes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -214,11 +214,11 @@ impl<T: Real> Controller<T> for PositionControl<T> {
 mod tests {
     use super::*;
     use crate::control::{Haptic, Kind};
-    use crate::driver::Excitation;
+    use crate::excitation::Excitation;
     use crate::filter::Df2t;
     use crate::plant::Config;
     use crate::sensor::Sensors;
-    use crate::sim::{self, ClosedLoop, Law, Options};
+    use crate::sim::{ClosedLoop, Law, Options};
 
     #[test]
     fn reference_angle_is_g_ref_of_the_torque_and_the_sign_restores() {
@@ -256,9 +256,8 @@ mod tests {
                 t0: 0.0,
             };
             let mut cl = ClosedLoop::new(&p, Config::Rigid, Law::Haptic(h), hold, 0, o).unwrap();
-            let tr = sim::run(&mut cl, 10_000, |_, _| {}, |_, _| {});
-            let th = tr.column("measurement.theta_mot").unwrap()[9999];
-            let u = tr.column("command.m_mot").unwrap()[9999];
+            let last = (0..10_000).map(|_| cl.step()).last().unwrap();
+            let (th, u) = (last.theta_mot, last.m_mot);
             let kp = p.gains.position.kp;
             let want = if ki > 0.0 {
                 2.0 / c_ref

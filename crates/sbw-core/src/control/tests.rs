@@ -6,10 +6,10 @@ use std::println;
 use std::vec::Vec;
 
 use super::*;
-use crate::driver::Excitation;
+use crate::excitation::Excitation;
 use crate::plant::Config;
 use crate::sensor::Sensors;
-use crate::sim::{self, ClosedLoop, Law, Options};
+use crate::sim::{ClosedLoop, Law, Options};
 
 const TS: f64 = 1e-3;
 /// Length of the chirp runs \[s\] and the quiet tail after them \[s\].
@@ -102,21 +102,25 @@ fn closed_loop<T: Real>(
 fn run<T: Real>(
     cl: &mut ClosedLoop<T>,
     n: usize,
-    each: impl FnMut(usize, &mut ClosedLoop<T>),
+    mut each: impl FnMut(usize, &mut ClosedLoop<T>),
 ) -> Trace {
-    let tr = sim::run(cl, n, each, |_, _| {});
-    let col = |name: &str| tr.column(name).unwrap().to_vec();
-    let fault = col("controller.fault");
-    Trace {
-        u: col("command.m_mot"),
-        theta: col("measurement.theta_mot"),
-        integrator: col("controller.integrator"),
-        saturated: col("controller.saturated")
-            .iter()
-            .map(|s| *s != 0.0)
-            .collect(),
-        faulted: fault.iter().filter(|f| **f != 0.0).count(),
+    let mut tr = Trace {
+        u: Vec::with_capacity(n),
+        theta: Vec::with_capacity(n),
+        integrator: Vec::with_capacity(n),
+        saturated: Vec::with_capacity(n),
+        faulted: 0,
+    };
+    for k in 0..n {
+        each(k, cl);
+        let s = cl.step();
+        tr.u.push(s.m_mot);
+        tr.theta.push(s.theta_mot);
+        tr.integrator.push(s.integrator);
+        tr.saturated.push(s.saturated != 0.0);
+        tr.faulted += usize::from(s.fault != 0.0);
     }
+    tr
 }
 
 fn mute_at<T: Real>(k: usize, at: usize, cl: &mut ClosedLoop<T>) {

@@ -162,10 +162,10 @@ impl<T: Real> Controller<T> for TorqueControl<T> {
 mod tests {
     use super::*;
     use crate::control::{Haptic, Kind};
-    use crate::driver::Excitation;
+    use crate::excitation::Excitation;
     use crate::plant::Config;
     use crate::sensor::Sensors;
-    use crate::sim::{self, ClosedLoop, Law, Options};
+    use crate::sim::{ClosedLoop, Law, Options};
 
     #[test]
     fn sign_more_torque_when_the_bar_carries_too_little() {
@@ -192,10 +192,9 @@ mod tests {
             t0: 0.0,
         };
         let mut cl = ClosedLoop::new(&p, Config::Rigid, Law::Haptic(h), hold, 0, o).unwrap();
-        let tr = sim::run(&mut cl, 8000, |_, _| {}, |_, _| {});
+        let last = (0..8000).map(|_| cl.step()).last().unwrap();
         let s = cl.haptic_mut().unwrap().signals();
-        let th = tr.column("measurement.theta_mot").unwrap()[7999];
-        let u = tr.column("command.m_mot").unwrap()[7999];
+        let (th, u) = (last.theta_mot, last.m_mot);
         // M_tb → M_tb,ref = c_ref θ_mot, so θ_mot → M_tb/c_ref and M_mot → M_tb = 2 Nm.
         assert!(s.error.abs() < 1e-6, "e = {}", s.error);
         assert!((th - 2.0 / p.reference.c_ref()).abs() < 1e-6, "{th}");

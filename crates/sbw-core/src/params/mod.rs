@@ -21,7 +21,7 @@ use core::fmt;
 
 use crate::poly;
 
-#[cfg(feature = "std")]
+#[cfg(feature = "toml")]
 pub mod file;
 
 /// Mechanical parameters of the force-feedback system, eqs. (1)–(3).
@@ -401,7 +401,7 @@ impl Params {
     /// 2018, §III). **The paper publishes no parameters**; these numbers are
     /// a fit, not the rig's values.
     ///
-    /// Provenance (2026-12-12): `sbw_core::analysis::calibrate`.
+    /// Provenance (2026-12-12): `sbw_analysis::calibrate`.
     /// Objective: weighted sum of squared normalised residuals
     /// `Σ ((value − target)/scale)²` over the 15 terms of
     /// `calibrate::TERMS` (R1 L_O PM 45°; R3 L_in_M PM 35°, torque

@@ -8,7 +8,7 @@ use core::fmt;
 use super::world::{PlantState, WheelInput, World};
 use crate::control::{ControlError, Controller, Haptic, Kind, Limits, Measurement};
 use crate::discretize::C2dError;
-use crate::driver::{Driver, Excitation, ExcitationError};
+use crate::excitation::{Excitation, ExcitationError, VirtualDriver};
 use crate::params::{ParamError, Params};
 use crate::plant::Config;
 use crate::sensor::Sensors;
@@ -204,7 +204,7 @@ impl Sample {
     }
 }
 
-/// Driver samples taken per call of [`Driver::sample_many`] (the default
+/// VirtualDriver samples taken per call of [`VirtualDriver::sample_many`] (the default
 /// 10 sub-steps are one call).
 const DRIVER_CHUNK: usize = 16;
 
@@ -213,7 +213,7 @@ const DRIVER_CHUNK: usize = 16;
 pub struct ClosedLoop<T: Real> {
     world: World,
     config: Config,
-    driver: Driver,
+    driver: VirtualDriver,
     sensors: Sensors,
     law: Law<T>,
     options: Options,
@@ -267,7 +267,7 @@ impl<T: Real> ClosedLoop<T> {
         Ok(ClosedLoop {
             world: World::new(p, config, options.oversampling)?,
             config,
-            driver: Driver::new(excitation, seed, driver_dt)?,
+            driver: VirtualDriver::new(excitation, seed, driver_dt)?,
             sensors,
             law,
             options,
@@ -303,7 +303,7 @@ impl<T: Real> ClosedLoop<T> {
     /// such as hold, shove, hold): a new driver for `excitation` with the
     /// run's seed, its time still the simulation time. Un-mutes the driver.
     pub fn set_excitation(&mut self, excitation: Excitation) -> Result<(), SimError> {
-        self.driver = Driver::new(excitation, self.seed, self.driver_dt)?;
+        self.driver = VirtualDriver::new(excitation, self.seed, self.driver_dt)?;
         self.muted = false;
         Ok(())
     }
@@ -419,7 +419,7 @@ impl<T: Real> ClosedLoop<T> {
         let before = core::mem::replace(&mut self.applied_before, applied);
         let latency = self.options.latency_substeps;
         // The driver is sampled a chunk of sub-steps at a time
-        // (`Driver::sample_many`: the same values as one call per sub-step).
+        // (`VirtualDriver::sample_many`: the same values as one call per sub-step).
         let mut chunk = [(0.0, 0.0); DRIVER_CHUNK];
         let mut first = (0.0, 0.0);
         let m_arm = self.world.step_split(before, applied, latency, |i| {

@@ -94,7 +94,7 @@
 
 use nalgebra::Complex;
 
-use crate::params::PlantParams;
+use sbw_core::params::PlantParams;
 
 use super::SysIdError;
 
@@ -494,8 +494,8 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Params;
-    use crate::plant::{self, out};
+    use sbw_core::params::Params;
+    use sbw_core::plant::{self, out};
 
     #[test]
     fn wheel_model_is_the_hands_off_plant_response() {

@@ -14,9 +14,9 @@ use super::blocks;
 use super::closedloop::haptic_loop;
 use super::loops::{self, Loop, LoopSpec};
 use super::{AnalysisError, Arm, Domain};
-use crate::control::Kind;
-use crate::params::Params;
-use crate::plant::out;
+use sbw_core::control::Kind;
+use sbw_core::params::Params;
+use sbw_core::plant::out;
 
 /// One limit result.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,8 +82,8 @@ pub fn limit_33(p: &Params, arm: Arm) -> Result<Limit, AnalysisError> {
     let spec = LoopSpec::new(Loop::InTheta, arm, Domain::Continuous, 0);
     let stable = loops::closed_loop(p, &spec)?.is_stable()?;
     // Two inputs [d, u], u = C_θ θ_mot drives the same plant input.
-    let both = crate::analysis::Lti::gain_matrix(nalgebra::DMatrix::from_element(1, 2, 1.0), None)
-        .series(&plant)?;
+    let both =
+        crate::Lti::gain_matrix(nalgebra::DMatrix::from_element(1, 2, 1.0), None).series(&plant)?;
     let cl = both.close_with(&law, &[0], 1)?;
     let model = if stable && ki > 0.0 {
         // H'(0) = −C A⁻² B (+ 0): d/ds C (sI − A)⁻¹ B at s = 0.

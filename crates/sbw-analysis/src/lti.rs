@@ -14,13 +14,13 @@
 //! [`super::blocks`] (an integrator with `K_i = 0`, the absolute angle of the
 //! torque loop; each documented where it happens).
 //!
-//! Frequency responses come from [`crate::freqresp::response`] (complex LU
+//! Frequency responses come from [`sbw_core::freqresp::response`] (complex LU
 //! of `(sI − A) X = B`), never from polynomial coefficients.
 
 use nalgebra::{Complex, DMatrix};
 
 use super::AnalysisError;
-use crate::freqresp;
+use sbw_core::freqresp;
 
 /// A state-space model with dynamic dimensions (module docs).
 #[derive(Clone, Debug, PartialEq)]
@@ -138,7 +138,7 @@ impl Lti {
     }
 
     /// A discrete biquad `(b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²)` at
-    /// `dt` (the [`crate::filter::BiquadCoeffs`] layout), i.e.
+    /// `dt` (the [`sbw_core::filter::BiquadCoeffs`] layout), i.e.
     /// `(b0 z² + b1 z + b2)/(z² + a1 z + a2)`.
     pub fn biquad(b: [f64; 3], a: [f64; 2], dt: f64) -> Result<Self, AnalysisError> {
         Self::quadratic(b, [1.0, a[0], a[1]], Some(dt))

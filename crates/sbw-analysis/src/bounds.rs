@@ -34,8 +34,8 @@ use super::loops::{self, Loop, LoopSpec};
 use super::lti::Lti;
 use super::roots::bisect;
 use super::{AnalysisError, Arm, Domain};
-use crate::params::Params;
-use crate::poly;
+use sbw_core::params::Params;
+use sbw_core::poly;
 
 /// Scan density for the numerical boundaries.
 pub const SCAN_PER_DECADE: usize = 8;

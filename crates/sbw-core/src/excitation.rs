@@ -9,8 +9,8 @@
 //! damping `k_arm` then sees only through `−k_arm ω_s`).
 //!
 //! ```
-//! use sbw_core::driver::{Excitation, Driver};
-//! let mut d = Driver::new(Excitation::Sine { amplitude: 0.1, hz: 2.0 }, 1, 1e-4).unwrap();
+//! use sbw_core::excitation::{Excitation, VirtualDriver};
+//! let mut d = VirtualDriver::new(Excitation::Sine { amplitude: 0.1, hz: 2.0 }, 1, 1e-4).unwrap();
 //! let (th, om) = d.sample(0.125); // a quarter period of 2 Hz
 //! assert!((th - 0.1).abs() < 1e-12 && om.abs() < 1e-9);
 //! ```
@@ -21,12 +21,13 @@ use core::fmt;
 use nalgebra::{Matrix2, Vector2};
 
 use crate::discretize::zoh;
+use crate::rng::SplitMix64;
 
 /// Most components a multisine may have (fixed storage, no heap).
 pub const MAX_TONES: usize = 64;
 
 /// The multisine phasors are recomputed from the direct `sin`/`cos` at every
-/// multiple of this many driver steps (see [`Driver::sample`]).
+/// multiple of this many driver steps (see [`VirtualDriver::sample`]).
 pub const MULTISINE_ANCHOR: u64 = 1024;
 
 /// A driver manoeuvre.
@@ -167,40 +168,9 @@ impl Excitation {
     }
 }
 
-/// SplitMix64: a small, well-mixed, seedable generator (Steele, Lea,
-/// Flood 2014). Deterministic across platforms.
-#[derive(Clone, Copy, Debug)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// Seeded generator.
-    #[must_use]
-    pub const fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in `[0, 1)` with 53 random bits.
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform(); // (0, 1]
-        let u2 = self.uniform();
-        libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * PI * u2)
-    }
-}
-
 /// A driver evaluating an [`Excitation`] at increasing times.
 #[derive(Clone, Copy, Debug)]
-pub struct Driver {
+pub struct VirtualDriver {
     excitation: Excitation,
     rng: SplitMix64,
     phases: [f64; MAX_TONES],
@@ -221,7 +191,7 @@ pub struct Driver {
     noise: Vector2<f64>,
 }
 
-impl Driver {
+impl VirtualDriver {
     /// A driver for `excitation` sampled every `dt` seconds, with random
     /// streams seeded by `seed`.
     pub fn new(excitation: Excitation, seed: u64, dt: f64) -> Result<Self, ExcitationError> {
@@ -280,7 +250,7 @@ impl Driver {
             noise_a = ad;
             noise_b = bd * (rms / libm::sqrt(p[(0, 0)]));
         }
-        Ok(Driver {
+        Ok(VirtualDriver {
             excitation,
             rng,
             phases,
@@ -352,7 +322,7 @@ impl Driver {
 
     /// `(θ_s,req, ω_s,req)` at the times `t + (first + k) dt` for
     /// `k = 0..out.len()`, into `out`: the same values, bit for bit, as
-    /// [`Driver::sample`] called at each of those times in order (a test
+    /// [`VirtualDriver::sample`] called at each of those times in order (a test
     /// checks it), with one dispatch on the excitation for the whole run of
     /// samples instead of one per sample. The closed loop samples a period's
     /// sub-steps this way.
@@ -376,7 +346,7 @@ impl Driver {
     }
 
     /// A sum of `tones` phasors at `t`: by the recursion on the driver's
-    /// grid, by the direct sum off it (see [`Driver::sample`]).
+    /// grid, by the direct sum off it (see [`VirtualDriver::sample`]).
     #[inline]
     fn on_grid_or_direct(&mut self, t: f64, tones: usize) -> (f64, f64) {
         let kf = t / self.dt;
@@ -403,7 +373,7 @@ impl Driver {
     }
 
     /// The multisine at grid step `k` by the phasor recursion (see
-    /// [`Driver::sample`]).
+    /// [`VirtualDriver::sample`]).
     fn multisine_on_grid(&mut self, k: u64, tones: usize) -> (f64, f64) {
         match self.phasor_k {
             Some(j) if j == k => {}
@@ -459,7 +429,7 @@ impl Driver {
 mod tests {
     use super::*;
 
-    fn rms(d: &mut Driver, n: usize, dt: f64) -> f64 {
+    fn rms(d: &mut VirtualDriver, n: usize, dt: f64) -> f64 {
         let s2: f64 = (0..n).map(|k| d.sample(k as f64 * dt).0.powi(2)).sum();
         (s2 / n as f64).sqrt()
     }
@@ -467,7 +437,7 @@ mod tests {
     #[test]
     fn multisine_rms_and_rate() {
         let dt = 1e-4;
-        let mut d = Driver::new(
+        let mut d = VirtualDriver::new(
             Excitation::Multisine {
                 rms: 0.05,
                 f0: 0.2,
@@ -483,14 +453,14 @@ mod tests {
         assert!((r - 0.05).abs() < 0.05 * 0.05, "rms {r}");
     }
 
-    fn forty_tones(dt: f64) -> Driver {
+    fn forty_tones(dt: f64) -> VirtualDriver {
         let ex = Excitation::Multisine {
             rms: 0.05,
             f0: 0.1,
             f1: 30.0,
             tones: 40,
         };
-        Driver::new(ex, 11, dt).unwrap()
+        VirtualDriver::new(ex, 11, dt).unwrap()
     }
 
     #[test]
@@ -543,7 +513,7 @@ mod tests {
     fn sine_recursion_matches_sin_and_cos() {
         // 60 s at 0.1 ms: the one-tone phasor against the closed form.
         let (dt, a, hz) = (1e-4, 0.05, 2.0);
-        let mut d = Driver::new(Excitation::Sine { amplitude: a, hz }, 0, dt).unwrap();
+        let mut d = VirtualDriver::new(Excitation::Sine { amplitude: a, hz }, 0, dt).unwrap();
         let w = 2.0 * PI * hz;
         let (mut e_th, mut e_om) = (0.0f64, 0.0f64);
         for k in 0..600_000u64 {
@@ -595,7 +565,7 @@ mod tests {
         let (ts, n) = (1e-3, 10u32);
         let dt = ts / f64::from(n);
         for ex in excitations {
-            let mut one = Driver::new(ex, 5, dt).unwrap();
+            let mut one = VirtualDriver::new(ex, 5, dt).unwrap();
             let mut many = one;
             let mut buf = [(0.0, 0.0); 4];
             for k in 0..3000u64 {
@@ -627,7 +597,7 @@ mod tests {
             f1: 10.0,
             duration: 10.0,
         };
-        let mut d = Driver::new(ex, 0, dt).unwrap();
+        let mut d = VirtualDriver::new(ex, 0, dt).unwrap();
         let mut worst = 0.0f64;
         for k in 0..200_000 {
             let t = k as f64 * dt * 7.0;
@@ -647,9 +617,9 @@ mod tests {
             rms: 0.1,
             cutoff_hz: 5.0,
         };
-        let mut a = Driver::new(ex, 42, dt).unwrap();
-        let mut b = Driver::new(ex, 42, dt).unwrap();
-        let mut c = Driver::new(ex, 43, dt).unwrap();
+        let mut a = VirtualDriver::new(ex, 42, dt).unwrap();
+        let mut b = VirtualDriver::new(ex, 42, dt).unwrap();
+        let mut c = VirtualDriver::new(ex, 43, dt).unwrap();
         let n = 400_000;
         let (mut s2, mut same, mut diff) = (0.0, true, false);
         for k in 0..n {
@@ -713,14 +683,14 @@ mod tests {
             ),
         ];
         for (ex, want) in bad {
-            assert_eq!(Driver::new(ex, 0, 1e-3).err(), Some(want));
+            assert_eq!(VirtualDriver::new(ex, 0, 1e-3).err(), Some(want));
         }
         let ok = Excitation::Step {
             amplitude: 0.1,
             t0: 0.5,
         };
         assert_eq!(
-            Driver::new(ok, 0, 0.0).err(),
+            VirtualDriver::new(ok, 0, 0.0).err(),
             Some(ExcitationError::NotPositive("dt"))
         );
     }

@@ -5,7 +5,7 @@
 //! `C_θ = K_p,θ·1 + K_d,θ·F s + K_i,θ·(1/s) + K_d2,θ·F s²` (29) (and in the
 //! discrete domain the forward-Euler integrator and the pre-warped
 //! derivative biquads are linear in the gains too, see
-//! [`blocks`](crate::analysis::blocks)). So
+//! [`blocks`](crate::blocks)). So
 //! `L(g) = Σ_k g_k L_k` with `L_k` the loop built by
 //! [`loops::loop_system`] with the unit gain vector `e_k`. The `L_k` are
 //! sampled once per plant on a grid (the grid of [`grid::frequencies`] for
@@ -13,8 +13,8 @@
 //! then a weighted sum, and crossings are refined by Brent's method on
 //! `L(jω)` evaluated directly from the `L_k` (no grid error).
 //!
-//! The definitions are SPEC §5's (as [`margins`](crate::analysis::margins)
-//! and [`bandwidth`](crate::analysis::bandwidth) implement them): phase
+//! The definitions are SPEC §5's (as [`margins`](crate::margins)
+//! and [`bandwidth`](crate::bandwidth) implement them): phase
 //! margin `180° − |∠L|` at each gain crossover, the smallest over all
 //! crossovers; bandwidth the first frequency where `|T| = |L/(1 + L)|`
 //! drops below `|T(0)|/√2`. This evaluator only *steers* the search:
@@ -25,13 +25,13 @@ use core::f64::consts::{FRAC_1_SQRT_2, PI};
 
 use nalgebra::Complex;
 
-use crate::analysis::bandwidth::Controller;
-use crate::analysis::grid;
-use crate::analysis::loops::{self, LoopSpec};
-use crate::analysis::lti::Lti;
-use crate::analysis::roots::brent;
-use crate::analysis::AnalysisError;
-use crate::params::Params;
+use crate::bandwidth::Controller;
+use crate::grid;
+use crate::loops::{self, LoopSpec};
+use crate::lti::Lti;
+use crate::roots::brent;
+use crate::AnalysisError;
+use sbw_core::params::Params;
 
 /// Tolerance of refined crossing frequencies, in `ln ω`.
 const LN_TOL: f64 = 1e-11;
@@ -123,7 +123,7 @@ impl LoopBasis {
             omega,
             values,
             dc,
-            discrete: spec.domain == crate::analysis::Domain::Discrete,
+            discrete: spec.domain == crate::Domain::Discrete,
         })
     }
 
@@ -256,10 +256,10 @@ impl LoopBasis {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::bandwidth::loop_bandwidth_hz;
-    use crate::analysis::loops::Loop;
-    use crate::analysis::margins::loop_margins;
-    use crate::analysis::{Arm, Domain};
+    use crate::bandwidth::loop_bandwidth_hz;
+    use crate::loops::Loop;
+    use crate::margins::loop_margins;
+    use crate::{Arm, Domain};
 
     /// The basis sum is the loop, and its margins and bandwidth are the
     /// independent code's.

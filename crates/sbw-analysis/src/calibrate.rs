@@ -37,8 +37,8 @@ use super::closedloop::contact_margins;
 use super::loops::{Loop, LoopSpec};
 use super::margins::loop_margins;
 use super::{AnalysisError, Arm, Domain};
-use crate::control::Kind;
-use crate::params::{Params, ReferenceParams};
+use sbw_core::control::Kind;
+use sbw_core::params::{Params, ReferenceParams};
 
 /// One calibrated dimension: name, lower and upper bound (log-mapped).
 #[derive(Clone, Copy, Debug)]
@@ -454,7 +454,7 @@ pub fn tracking_deviation(
     p: &Params,
     (lo, hi, n): (f64, f64, usize),
 ) -> Result<[TrackingDeviation; 3], AnalysisError> {
-    let r = crate::reference::Reference::new(&p.reference)?;
+    let r = sbw_core::reference::Reference::new(&p.reference)?;
     let omegas: Vec<f64> = (0..n)
         .map(|i| 2.0 * core::f64::consts::PI * lo * (hi / lo).powf(i as f64 / (n - 1) as f64))
         .collect();

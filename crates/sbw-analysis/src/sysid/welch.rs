@@ -355,7 +355,7 @@ pub fn coherence(x: &[f64], y: &[f64], cfg: &Welch) -> Result<(Vec<f64>, Vec<f64
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::driver::SplitMix64;
+    use sbw_core::rng::SplitMix64;
 
     fn noise(n: usize, seed: u64) -> Vec<f64> {
         let mut r = SplitMix64::new(seed);

@@ -4,8 +4,8 @@ use std::vec::Vec;
 
 use std::string::String;
 
-use super::closed_loop::{ClosedLoop, Sample, CHANNELS, N_SIGNALS};
-use crate::Real;
+use sbw_core::sim::closed_loop::{ClosedLoop, Sample, CHANNELS, N_SIGNALS};
+use sbw_core::Real;
 
 /// The time series of one run: `t` and one column per signal of
 /// [`CHANNELS`].
@@ -136,11 +136,11 @@ pub fn run<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{Haptic, Kind, Limits};
-    use crate::driver::Excitation;
-    use crate::params::Params;
-    use crate::plant::Config;
     use crate::sim::{Law, Options};
+    use sbw_core::control::{Haptic, Kind, Limits};
+    use sbw_core::excitation::Excitation;
+    use sbw_core::params::Params;
+    use sbw_core::plant::Config;
 
     /// `record` (and `run` on it) against one `push` per step, with an
     /// event in `each`, over a length that is not a multiple of the block.

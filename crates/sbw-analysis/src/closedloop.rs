@@ -55,9 +55,9 @@ use super::grid;
 use super::lti::Lti;
 use super::margins::{self, LoopMargins};
 use super::{AnalysisError, Arm, Domain};
-use crate::control::Kind;
-use crate::params::Params;
-use crate::plant::out;
+use sbw_core::control::Kind;
+use sbw_core::params::Params;
+use sbw_core::plant::out;
 
 /// Output index of the reference signal `r` of a [`HapticLoop`].
 pub const REF: usize = 5;
@@ -298,7 +298,7 @@ pub fn admittance(p: &Params, kind: Kind, arm: Arm) -> Result<Admittance, Analys
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::loops::{self, Loop, LoopSpec};
+    use crate::loops::{self, Loop, LoopSpec};
 
     #[test]
     fn full_plant_ratios_equal_the_motor_side_forms() {
@@ -370,7 +370,7 @@ mod tests {
         // 1 + L_d = 0 ⇔ the arm's spring-damper on the wheel: compare with
         // the `Impedance` plant closed by the same controller.
         let p = Params::start();
-        let imp = crate::plant::impedance(&p);
+        let imp = sbw_core::plant::impedance(&p);
         let plant = Lti {
             a: DMatrix::from_column_slice(4, 4, imp.a.as_slice()),
             b: DMatrix::from_column_slice(4, 3, imp.b.as_slice()),

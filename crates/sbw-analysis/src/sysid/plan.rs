@@ -20,7 +20,7 @@
 //! ends at [`super::lumped_band_limit`] for a 0.5 % error.
 //!
 //! ```
-//! use sbw_core::sysid::plan::{Plan, TestKind};
+//! use sbw_analysis::sysid::plan::{Plan, TestKind};
 //! let plan = Plan::passive(1000.0);
 //! assert_eq!(plan.kind, TestKind::Passive);
 //! assert_eq!(plan.input.channel(), "/measurement.m_tb");
@@ -302,7 +302,7 @@ impl Plan {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Params;
+    use sbw_core::params::Params;
 
     #[test]
     fn plans_pick_the_papers_signals_and_move_the_band_with_resolution() {

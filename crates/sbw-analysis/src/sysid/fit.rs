@@ -598,9 +598,9 @@ pub fn fit(frf: &Frf, model: &Model, opts: &FitOptions) -> Result<Fit, SysIdErro
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Params;
     use crate::sysid::models::{Rate, ReferenceLaw, WheelSide};
     use crate::sysid::InputHold;
+    use sbw_core::params::Params;
 
     /// An H1 estimate that is exactly `model` at (j, b), coherence `coh`.
     fn exact_frf(model: &Model, j: f64, b: f64, coh: f64) -> Frf {
@@ -711,7 +711,7 @@ mod tests {
         let mut widths = Vec::new();
         for amp in [1e-4, 1e-3] {
             let mut frf = exact_frf(&model, j, b, 0.99);
-            let mut r = crate::driver::SplitMix64::new(3);
+            let mut r = sbw_core::rng::SplitMix64::new(3);
             for h in frf.h.iter_mut() {
                 *h *= Complex::new(1.0 + amp * r.normal(), amp * r.normal());
             }

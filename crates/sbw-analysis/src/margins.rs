@@ -45,7 +45,7 @@ use super::loops::{self, LoopSpec};
 use super::lti::{Lti, Spectrum};
 use super::roots::brent;
 use super::{AnalysisError, Arm, Domain};
-use crate::params::Params;
+use sbw_core::params::Params;
 
 /// Tolerance of the crossing frequencies, in `ln ω`.
 const LN_OMEGA_TOL: f64 = 1e-13;
@@ -423,7 +423,7 @@ fn nyquist_count(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::loops::Loop;
+    use crate::loops::Loop;
     use nalgebra::DMatrix;
 
     fn tf2(num: [f64; 3], den: [f64; 3]) -> Lti {

@@ -1,7 +1,11 @@
-//! Linear analysis of the haptic loops (paper §III, SPEC §5): loop transfer
-//! functions built as state-space interconnections, margins, bandwidth,
-//! tracking functions, contact stability and the paper's stability bounds.
-//! Host-side (`std`), all `f64`.
+//! # sbw-analysis
+//!
+//! The host-side (`std`, it allocates) analysis of **sbw**: everything the
+//! firmware does not run. Linear analysis of the haptic loops (paper §III,
+//! SPEC §5) built as state-space interconnections, margins, bandwidth,
+//! tracking functions, contact stability and the paper's stability bounds;
+//! system identification (paper §II.C–D); the batch simulation runner and
+//! its metrics; the gain tuner and the calibration search. All `f64`.
 //!
 //! | module | concept |
 //! |---|---|
@@ -15,6 +19,10 @@
 //! | [`bounds`] | the bounds (21), (23), (36), (38) next to numerically found boundaries |
 //! | [`limits`] | the initial/final-value results (18), (19), (33), (34) |
 //! | [`roots`] | bracketing root finders (Brent, bisection) |
+//! | [`tune`] | the gain search against stated loop targets |
+//! | [`calibrate`] | the reproduction targets of the paper and the calibration search |
+//! | [`sysid`] | Welch spectra, H1 with coherence gate, the weighted fit of `J_mot`, `b_mot` |
+//! | [`sim`] | the batch runner over [`sbw_core::sim::ClosedLoop`] and its metrics |
 //!
 //! ## Conventions
 //!
@@ -31,7 +39,7 @@
 //!   trip). Frequencies are rad/s inside, Hz in the reported structs.
 //!
 //! ```
-//! use sbw_core::analysis::{loops::{Loop, LoopSpec}, margins, Arm, Domain};
+//! use sbw_analysis::{loops::{Loop, LoopSpec}, margins, Arm, Domain};
 //! use sbw_core::params::Params;
 //!
 //! let p = Params::start();
@@ -41,12 +49,16 @@
 //! assert!(m.pm_deg.unwrap() > 0.0);
 //! ```
 
+#![forbid(unsafe_code)]
+// `!(x > 0.0)` is deliberate throughout: it is true for NaN, `x <= 0.0` is not.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use core::fmt;
 
-use crate::discretize::C2dError;
-use crate::filter::FilterError;
-use crate::params::ParamError;
-use crate::reference::ReferenceError;
+use sbw_core::discretize::C2dError;
+use sbw_core::filter::FilterError;
+use sbw_core::params::ParamError;
+use sbw_core::reference::ReferenceError;
 
 pub mod bandwidth;
 pub mod blocks;
@@ -59,6 +71,8 @@ pub mod loops;
 pub mod lti;
 pub mod margins;
 pub mod roots;
+pub mod sim;
+pub mod sysid;
 pub mod tune;
 
 pub use lti::Lti;
@@ -123,7 +137,7 @@ impl fmt::Display for Domain {
 /// Why an analysis could not be carried out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AnalysisError {
-    /// The parameters are invalid ([`crate::params::Params::validate`]).
+    /// The parameters are invalid ([`sbw_core::params::Params::validate`]).
     Param(ParamError),
     /// The reference could not be factored.
     Reference(ReferenceError),

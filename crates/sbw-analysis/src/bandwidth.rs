@@ -21,7 +21,7 @@ use super::loops::{self, Loop, LoopSpec};
 use super::lti::Lti;
 use super::roots::brent;
 use super::{AnalysisError, Arm, Domain};
-use crate::params::Params;
+use sbw_core::params::Params;
 
 /// The bandwidth of a closed-loop SISO system `t` [rad/s]: `None` when
 /// `|T(0)|` is zero or infinite, or `|T|` never drops by 3 dB below the

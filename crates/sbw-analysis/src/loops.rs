@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 use super::blocks;
 use super::lti::Lti;
 use super::{AnalysisError, Arm, Domain};
-use crate::params::Params;
+use sbw_core::params::Params;
 
 /// One of the loops of SPEC §5 broken at the motor-torque command.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -18,10 +18,10 @@ use std::vec::Vec;
 use nalgebra::Complex;
 
 use super::run::Trace;
-use crate::params::Params;
-use crate::reference::Reference;
 use crate::sysid::frf::h1;
 use crate::sysid::{SysIdError, Welch};
+use sbw_core::params::Params;
+use sbw_core::reference::Reference;
 
 /// The frequency bands of the comparison \[Hz\].
 pub const BANDS: [(f64, f64); 3] = [(0.2, 2.0), (2.0, 5.0), (5.0, 10.0)];

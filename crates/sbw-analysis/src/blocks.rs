@@ -4,11 +4,11 @@
 //!
 //! ## Plant
 //!
-//! From the continuous state space of [`crate::plant`] (SPEC §2), with the
+//! From the continuous state space of [`sbw_core::plant`] (SPEC §2), with the
 //! arm as an exogenous torque (`M_arm = 0` in the loops):
 //! [`Arm::None`] is the hands-off plant (`J_w = J_s`), [`Arm::Rigid`] the
 //! hands-on plant with `J_arm` rigidly on the wheel (`J_w = J_s + J_arm`).
-//! Discrete: exact ZOH at `T_s` ([`crate::discretize::zoh`]): the drive holds
+//! Discrete: exact ZOH at `T_s` ([`sbw_core::discretize::zoh`]): the drive holds
 //! `M_mot` for one period, the sensors sample `M_tb`, `θ_mot` at `k T_s`.
 //!
 //! `P_tb = M_tb/M_mot` alone ([`plant_tb`]) is realised on the three states
@@ -21,11 +21,11 @@
 //!
 //! ## Controller parts and how the firmware realises them
 //!
-//! | part | continuous | discrete (as [`crate::control`] steps it) |
+//! | part | continuous | discrete (as [`sbw_core::control`] steps it) |
 //! |---|---|---|
 //! | `G_ref` (7) | two sections `[z/q_yaw]·[ω_pin²/q_pin]/c_ref` | [`Reference::g_ref_sos`]: bilinear, `K = 2/T_s` |
 //! | `G_ref⁻¹F` (8) | `c_ref [q_yaw/z]·[q_pin ω_f²/(ω_pin² (s² + 2D_fω_f s + ω_f²))]` | [`Reference::g_ref_inv_f_sos`]: reference factors `K = 2/T_s`, F's denominator pre-warped at ω_f |
-//! | `K_p + K_i/s` | one integrator state | forward Euler `K_i T_s z⁻¹/(1 − z⁻¹)` ([`DISCRETE_INTEGRATOR`], as [`Integrator`](crate::control::Integrator) steps it) |
+//! | `K_p + K_i/s` | one integrator state | forward Euler `K_i T_s z⁻¹/(1 − z⁻¹)` ([`DISCRETE_INTEGRATOR`], as [`Integrator`](sbw_core::control::Integrator) steps it) |
 //! | `F(s)(K_d s + K_d2 s²)` | one biquad | `K_d [F·s]_d + K_d2 [F·s²]_d`, numerators `K = 2/T_s`, denominator pre-warped at ω_f ([`BiquadCoeffs::lowpass_derivative`]) |
 //!
 //! The discrete blocks are state-space realisations (controllable canonical
@@ -40,13 +40,13 @@ use nalgebra::DMatrix;
 
 use super::lti::Lti;
 use super::{AnalysisError, Arm, Domain};
-use crate::filter::design::lowpass_den;
-use crate::filter::sos::SosDesign;
-use crate::filter::BiquadCoeffs;
-use crate::params::Params;
-use crate::plant::{self, out};
-use crate::reference::Reference;
-use crate::statespace::StateSpace;
+use sbw_core::filter::design::lowpass_den;
+use sbw_core::filter::sos::SosDesign;
+use sbw_core::filter::BiquadCoeffs;
+use sbw_core::params::Params;
+use sbw_core::plant::{self, out};
+use sbw_core::reference::Reference;
+use sbw_core::statespace::StateSpace;
 
 /// The sample time of a domain: `None` continuous, `Some(T_s)` discrete.
 #[must_use]
@@ -81,11 +81,11 @@ fn relative_coordinates() -> DMatrix<f64> {
 }
 
 /// The full plant of an arm setting, inputs `[M_arm (or M_ext), M_mot]`,
-/// outputs `[M_tb, θ_mot, ω_mot, θ_s, ω_s]` ([`crate::plant::out`]),
+/// outputs `[M_tb, θ_mot, ω_mot, θ_s, ω_s]` ([`sbw_core::plant::out`]),
 /// continuous or ZOH at `T_s`.
 ///
 /// Realised on the relative coordinates `z = [θ_s − θ_mot, ω_s, ω_mot,
-/// θ_mot]` (an exact similarity of [`crate::plant`]'s model, entries
+/// θ_mot]` (an exact similarity of [`sbw_core::plant`]'s model, entries
 /// permuted and differenced, no rounding): the torsion-bar torque is then
 /// read from the deflection directly instead of as the difference of two
 /// absolute angles that both grow like `1/ω` at low frequency (which costs
@@ -116,7 +116,7 @@ pub fn discretise(l: Lti, dt: Option<f64>) -> Result<Lti, AnalysisError> {
     match dt {
         None => Ok(l),
         Some(t) => {
-            let (a, b) = crate::discretize::zoh(&l.a, &l.b, t)?;
+            let (a, b) = sbw_core::discretize::zoh(&l.a, &l.b, t)?;
             Lti::new(a, b, l.c, l.d, Some(t))
         }
     }
@@ -210,7 +210,7 @@ pub fn filter_f(p: &Params, domain: Domain) -> Result<Lti, AnalysisError> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum IntegratorRule {
     /// `K_i T z⁻¹/(1 − z⁻¹)`: `u[k] = … + i[k]`, `i[k+1] = i[k] + K_i T e[k]`
-    /// — the firmware's [`Integrator`](crate::control::Integrator).
+    /// — the firmware's [`Integrator`](sbw_core::control::Integrator).
     ForwardEuler,
     /// `K_i T/(1 − z⁻¹)`: the current error enters at once.
     BackwardEuler,
@@ -219,7 +219,7 @@ pub enum IntegratorRule {
 }
 
 /// The rule the discrete loops use: forward Euler, as
-/// [`crate::control::Integrator`] steps it (the integral acts one period
+/// [`sbw_core::control::Integrator`] steps it (the integral acts one period
 /// after the error that fed it, which keeps the anti-windup decision
 /// causal).
 pub const DISCRETE_INTEGRATOR: IntegratorRule = IntegratorRule::ForwardEuler;
@@ -387,7 +387,7 @@ mod tests {
         p.gains.position.ki = 5.0;
         p.gains.position.kd2 = 0.01;
         let law = position_law(&p, Domain::Discrete).unwrap();
-        let fw = crate::control::position::derivative_design(&p).unwrap();
+        let fw = sbw_core::control::position::derivative_design(&p).unwrap();
         let g = p.gains.position;
         for &w in &[1.0, 60.0, 900.0, 3000.0] {
             let th = w * p.ts;
@@ -402,14 +402,14 @@ mod tests {
         }
         // The forward-Euler block steps exactly like the firmware's integrator.
         let blk = integrator(110.0, Some(p.ts)).unwrap().unwrap();
-        let mut fw = crate::control::Integrator::<f64>::new(110.0, p.ts, 1e9);
+        let mut fw = sbw_core::control::Integrator::<f64>::new(110.0, p.ts, 1e9);
         let mut x = 0.0;
         for k in 0..50 {
             let e = (k as f64 * 0.3).sin();
             let y = blk.c[(0, 0)] * x + blk.d[(0, 0)] * e;
             assert!((y - fw.value()).abs() < 1e-15);
             x = blk.a[(0, 0)] * x + blk.b[(0, 0)] * e;
-            fw.update(e, crate::control::Saturation::None);
+            fw.update(e, sbw_core::control::Saturation::None);
         }
         // No integral, no integrator state.
         let mut q = p;

@@ -48,8 +48,8 @@
 //! measures the *total* inertia and damping.
 //!
 //! ```
-//! use sbw_core::sysid::{self, FitOptions, Model, Welch};
-//! # use sbw_core::driver::SplitMix64;
+//! use sbw_analysis::sysid::{self, FitOptions, Model, Welch};
+//! # use sbw_core::rng::SplitMix64;
 //! # let (j, b, fs): (f64, f64, f64) = (0.0045, 0.09, 1000.0);
 //! # let mut rng = SplitMix64::new(1);
 //! # // θ of J θ̈ + b θ̇ = M_tb, by exact ZOH of the input held per sample.

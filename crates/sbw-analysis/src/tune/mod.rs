@@ -79,7 +79,7 @@
 //! bisections of [`REFINE_STEPS`] steps.
 //!
 //! ```
-//! use sbw_core::analysis::tune::{tune, Outcome, Request};
+//! use sbw_analysis::tune::{tune, Outcome, Request};
 //! use sbw_core::params::Params;
 //!
 //! let p = Params::chugh2018();
@@ -91,7 +91,7 @@
 //! assert!((pm - 40.0).abs() < 0.5 && (bw / 12.0 - 1.0).abs() < 0.01);
 //! assert!(d.report.all_stable());
 //! // One line for a retune of identified parameters:
-//! let (tuned, _report) = sbw_core::analysis::tune::tune_params(&p, &Request::torque(40.0, 12.0)).unwrap();
+//! let (tuned, _report) = sbw_analysis::tune::tune_params(&p, &Request::torque(40.0, 12.0)).unwrap();
 //! assert_eq!(tuned.gains.torque, d.params.gains.torque);
 //! ```
 
@@ -104,8 +104,8 @@ use super::closedloop::{self, contact_margins};
 use super::loops::{self, Loop, LoopSpec, MAX_DELAY_SAMPLES};
 use super::margins::{self, LoopMargins};
 use super::{AnalysisError, Arm, Domain};
-use crate::control::Kind;
-use crate::params::Params;
+use sbw_core::control::Kind;
+use sbw_core::params::Params;
 
 pub mod eval;
 
@@ -399,8 +399,8 @@ impl From<AnalysisError> for TuneError {
     }
 }
 
-impl From<crate::params::ParamError> for TuneError {
-    fn from(e: crate::params::ParamError) -> Self {
+impl From<sbw_core::params::ParamError> for TuneError {
+    fn from(e: sbw_core::params::ParamError) -> Self {
         TuneError::Analysis(AnalysisError::Param(e))
     }
 }
@@ -1264,10 +1264,10 @@ pub fn tune(p: &Params, req: &Request) -> Result<Outcome, TuneError> {
 /// report, or [`TuneError::Infeasible`].
 ///
 /// ```
-/// # use sbw_core::analysis::tune::{tune_params, Request};
+/// # use sbw_analysis::tune::{tune_params, Request};
 /// # use sbw_core::params::Params;
 /// let (p, report) = tune_params(&Params::chugh2018(), &Request::paper(
-///     sbw_core::analysis::bandwidth::Controller::Torque)).unwrap();
+///     sbw_analysis::bandwidth::Controller::Torque)).unwrap();
 /// assert!(report.all_stable() && p.validate().is_ok());
 /// ```
 pub fn tune_params(p: &Params, req: &Request) -> Result<(Params, Report), TuneError> {

@@ -167,8 +167,8 @@ impl Frf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::driver::SplitMix64;
     use crate::sysid::Window;
+    use sbw_core::rng::SplitMix64;
 
     #[test]
     fn hann_lag_correlation() {
