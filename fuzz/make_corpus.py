@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Seed corpus for the cargo-fuzz targets (issue 9 §2), from inputs the
+"""Seed corpus for the cargo-fuzz targets, from inputs the
 repository already holds: the cantools/E2E vectors of
 crates/sbw-can/tests/data/can_vectors.json (frames every decoder accepts)
 and the parameter files of the built-in presets (`sbw params show`). The

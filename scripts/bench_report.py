@@ -16,7 +16,7 @@ Reads, and never invents, every number it writes:
   ``thumbv7em-none-eabihf``): section sizes and the size of the control
   period's function, parsed from the ELF headers here (no binutils needed).
 
-Targets (issue 6) are evaluated from the data: met / not met.
+The timing targets are evaluated from the data: met / not met.
 
     python3 scripts/bench_report.py                      # write docs/performance.md
     python3 scripts/bench_report.py --python py.json     # with the Python comparison

@@ -3,7 +3,7 @@
 //! (`tests/data/golden_analysis/loops.json`; the generator builds every loop
 //! independently from the SPEC's equations).
 //!
-//! Tolerances (SPEC §5, issue 4):
+//! Tolerances (SPEC §5):
 //! * phase margin within 0.5°, its crossover frequency within 1 %;
 //! * gain margin within 1 % (0.086 dB) and its frequency within 1 %;
 //! * bandwidth within 1 %;

@@ -1,4 +1,4 @@
-//! The bad-input catalogue (issue 9 §6): every kind of wrong argument,
+//! The bad-input catalogue: every kind of wrong argument,
 //! parameter file, log file and CAN log a user can hand the `sbw` binary,
 //! one row each — what is wrong, the message the user sees, the exit code.
 //! Each row is asserted (exit code, a message that names the problem, no

@@ -220,7 +220,7 @@ fn every_controller_is_bounded_for_60_s_of_chirp_in_every_configuration() {
     }
 }
 
-/// SPEC §9 and issue 3 §5: with ideal sensors every loop is linearly
+/// SPEC §9: with ideal sensors every loop is linearly
 /// stable in simulation — after the 60 s chirp the last second of the
 /// 4 s quiet tail has max |M_mot| and max |θ_mot| below 1e-3 of their
 /// maxima over the run (the slowest mode, ~1.2 Hz with ζ ≈ 0.3 in the

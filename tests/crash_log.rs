@@ -1,4 +1,4 @@
-//! Crash-safe logs (issue 9 §5): `sbw run` paced at 1 kHz, logging MCAP
+//! Crash-safe logs: `sbw run` paced at 1 kHz, logging MCAP
 //! with a 100 ms flush interval, killed with SIGKILL once the file has
 //! grown through several flushes; the cut-off file is refused by the
 //! reader as truncated, `sbw log recover` turns it into a complete file,

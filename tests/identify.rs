@@ -27,7 +27,7 @@ use sbw::core::sensor::Sensors;
 
 /// Random cases per test.
 const N_CASES: u64 = 10;
-/// Noise-free recovery (issue 8).
+/// Noise-free recovery: within 2 %.
 const TOL_IDEAL: f64 = 0.02;
 /// Of the 20 intervals (J and b of 10 cases) at most this many may miss:
 /// one miss is expected for calibrated 95 % intervals, P(≥ 4) = 1.6 % for

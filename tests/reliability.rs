@@ -1,4 +1,4 @@
-//! Reliability figures (issue 9 §1 and §4): adversarial measurements through
+//! Reliability figures: adversarial measurements through
 //! every controller, and a soak with hands-on/off transitions.
 //!
 //! The normal test run does the short versions (10⁶ adversarial steps per

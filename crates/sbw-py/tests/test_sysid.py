@@ -1,7 +1,7 @@
 """System identification (SPEC §6) through the bindings.
 
 * ``welch`` / ``csd`` / ``coherence`` equal ``scipy.signal``'s to 1e-10
-  relative (issue 8), on hypothesis-drawn signals and settings; ``h1`` is
+  relative, on hypothesis-drawn signals and settings; ``h1`` is
   ``csd / welch``.
 * ``identify`` recovers known ``J_mot``, ``b_mot`` from closed-loop runs of
   ``sbw.simulate`` for the paper's three tests: within 2 % from ideal
@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 import sbw
 
-SCIPY_RTOL = 1e-10  # issue 8 §1
+SCIPY_RTOL = 1e-10  # SPEC §6: equal to scipy to 1e-10 relative
 
 
 def rel_pointwise(got: np.ndarray, want: np.ndarray) -> float:
@@ -138,7 +138,7 @@ def test_bad_arguments_raise_value_error_naming_them(call: Any, arg: str) -> Non
 # ---------------------------------------------------------------------------
 
 FS = 1000.0
-TOL_IDEAL = 0.02  # issue 8 §4: within 2 % noise-free
+TOL_IDEAL = 0.02  # noise-free recovery within 2 %
 N_CASES = 4  # random true (J_mot, b_mot) per test (sbw-core's tests/sysid.rs runs 10)
 # Of the 2 × N_CASES = 8 intervals of one test at most this many may miss
 # the true value (expected 0.4 for calibrated 95 % intervals; P(≥ 2 misses)
