@@ -39,7 +39,7 @@
 //! assert!((i.value() - 0.1).abs() < 1e-12);
 //! ```
 
-use super::actuator::{clamp, Saturation};
+use super::limits::{clamp, Saturation};
 use crate::Real;
 
 /// A forward-Euler integral term with conditional integration and clamping

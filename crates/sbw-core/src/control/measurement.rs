@@ -20,7 +20,7 @@
 
 use core::fmt;
 
-use super::actuator::Limits;
+use super::limits::Limits;
 use crate::Real;
 
 /// One sample of the sensors a haptic controller uses (SI units).

@@ -12,6 +12,23 @@
 //! M_tb; SI units) return the saturated motor torque command `M_mot`.
 //! [`Haptic`] holds all three and switches among them bumplessly.
 //!
+//! ## Layout
+//!
+//! Each file imports only files listed above it:
+//!
+//! | module | holds |
+//! |---|---|
+//! | `error` | [`ControlError`], the error of every `try_new` |
+//! | [`limits`] | [`Limits`], [`Saturation`], the clamp |
+//! | [`transfer`] | [`TransferOffset`], the decaying offsets of a switch |
+//! | [`measurement`] | [`Measurement`], [`Plausibility`], [`Fault`], [`Signals`] |
+//! | [`integrator`] | [`Integrator`], the anti-windup integral term |
+//! | [`actuator`] | [`Actuator`], the output stage and the fault ramp |
+//! | `controller` | the [`Controller`] trait |
+//! | `stage` | what the three laws share: output stage, transfer offset, PI part |
+//! | [`open_loop`], [`torque`], [`position`] | the three laws |
+//! | [`switch`] | [`Haptic`] and [`Kind`] |
+//!
 //! ## Sign conventions
 //!
 //! From eq. (2), `J_mot θ̈_mot + b_mot θ̇_mot = M_tb − M_mot`: a positive
@@ -143,17 +160,14 @@
 //! assert_eq!(h.step(&Measurement::new(0.02, 0.0)), 0.0);
 //! ```
 
-use core::fmt;
-
-use crate::filter::FilterError;
-use crate::params::ParamError;
 #[cfg(test)]
 use crate::params::Params;
-use crate::reference::ReferenceError;
-use crate::Real;
 
 pub mod actuator;
+mod controller;
+mod error;
 pub mod integrator;
+pub mod limits;
 pub mod measurement;
 pub mod open_loop;
 pub mod position;
@@ -165,95 +179,14 @@ pub mod transfer;
 #[cfg(test)]
 mod tests;
 
-pub use actuator::{Actuator, Limits, Saturation};
+pub use actuator::Actuator;
+pub use controller::Controller;
+pub use error::ControlError;
 pub use integrator::Integrator;
+pub use limits::{Limits, Saturation};
 pub use measurement::{Fault, FaultReason, Measurement, Plausibility, Signal, Signals};
 pub use open_loop::OpenLoop;
 pub use position::PositionControl;
 pub use switch::{Haptic, Kind};
 pub use torque::TorqueControl;
 pub use transfer::TransferOffset;
-
-/// A haptic controller: measurement in, saturated motor torque out.
-pub trait Controller<T: Real> {
-    /// One period: the final, saturated (and, if configured, rate-limited
-    /// and quantised) motor torque command `M_mot` \[Nm\]. Infallible,
-    /// allocation-free, O(1); a bad measurement latches a fault (module
-    /// docs).
-    fn step(&mut self, m: &Measurement<T>) -> T;
-
-    /// Back to rest: zero states, zero command, fault cleared.
-    fn reset(&mut self);
-
-    /// Read-only internals after the last step, for logging.
-    fn signals(&self) -> Signals<T>;
-
-    /// While inactive: feed the measurement of this period to the reference
-    /// and derivative filters only (no command, integrator untouched), so
-    /// they hold the dynamic state of the running signals when the
-    /// controller takes over. Call it every period while inactive, or not at
-    /// all ([`Haptic`] does this for its inactive controllers).
-    fn track(&mut self, m: &Measurement<T>);
-
-    /// Initialise the internal states from the current measurement `m` and
-    /// the command `m_mot` currently applied, so the next `step(m)` returns
-    /// `m_mot` (bumpless switch; module docs). Filters tracked up to the
-    /// previous period ([`Controller::track`]) are kept, otherwise they are
-    /// settled on `m`. A latched fault is kept.
-    fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T);
-}
-
-/// Why a controller could not be built.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ControlError {
-    /// The parameters are invalid.
-    Param(ParamError),
-    /// The reference could not be factored or realised.
-    Reference(ReferenceError),
-    /// A filter section could not be designed or realised.
-    Filter(FilterError),
-    /// A limit is not finite or not > 0 (`ts` when the period is bad).
-    BadLimit {
-        /// Offending [`Limits`] field.
-        field: &'static str,
-    },
-    /// The quantisation step exceeds the torque limit.
-    QuantumAboveLimit,
-}
-
-impl fmt::Display for ControlError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ControlError::Param(e) => e.fmt(f),
-            ControlError::Reference(e) => e.fmt(f),
-            ControlError::Filter(e) => write!(f, "controller filter: {e}"),
-            ControlError::BadLimit { field } => {
-                write!(f, "limit `{field}` must be finite and > 0")
-            }
-            ControlError::QuantumAboveLimit => {
-                f.write_str("limit `quantum` must not exceed `m_max`")
-            }
-        }
-    }
-}
-
-#[cfg(feature = "std")]
-impl std::error::Error for ControlError {}
-
-impl From<ParamError> for ControlError {
-    fn from(e: ParamError) -> Self {
-        ControlError::Param(e)
-    }
-}
-
-impl From<ReferenceError> for ControlError {
-    fn from(e: ReferenceError) -> Self {
-        ControlError::Reference(e)
-    }
-}
-
-impl From<FilterError> for ControlError {
-    fn from(e: FilterError) -> Self {
-        ControlError::Filter(e)
-    }
-}

@@ -31,10 +31,11 @@
 //! assert!((u - 1.2).abs() < 1e-4, "{u}");
 //! ```
 
-use super::actuator::Limits;
+use super::controller::Controller;
+use super::error::ControlError;
+use super::limits::Limits;
 use super::measurement::{Measurement, Signals};
 use super::stage::Stage;
-use super::{ControlError, Controller};
 use crate::params::Params;
 use crate::reference::{Reference, ReferenceFilter};
 use crate::Real;

@@ -60,10 +60,11 @@
 //! assert!(u.abs() < 1e-3);
 //! ```
 
-use super::actuator::Limits;
+use super::controller::Controller;
+use super::error::ControlError;
+use super::limits::Limits;
 use super::measurement::{Measurement, Signals};
 use super::stage::{Pi, Stage};
-use super::{ControlError, Controller};
 use crate::filter::{BiquadCoeffs, Section, Svf};
 use crate::params::Params;
 use crate::reference::{Reference, ReferenceFilter};

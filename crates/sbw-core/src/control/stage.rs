@@ -11,14 +11,15 @@
 //!   error that a bumpless switch fades in (`e_off`).
 //!
 //! Both are plain `Copy` state with `#[inline]` steps, so a controller's
-//! `step` compiles to the same straight-line code as when each controller
-//! spelled them out (the benches in `benches/core.rs` measure it).
+//! `step` compiles to straight-line code (the benches in `benches/core.rs`
+//! measure it).
 
-use super::actuator::{Actuator, Limits};
+use super::actuator::Actuator;
+use super::error::ControlError;
 use super::integrator::Integrator;
+use super::limits::Limits;
 use super::measurement::{Measurement, Plausibility, Signals};
 use super::transfer::TransferOffset;
-use super::ControlError;
 use crate::Real;
 
 /// Fault ramp, plausibility check, actuator and transfer offset (module

@@ -64,12 +64,13 @@
 
 use core::fmt;
 
-use super::actuator::Limits;
+use super::controller::Controller;
+use super::error::ControlError;
+use super::limits::Limits;
 use super::measurement::{Fault, Measurement, Signals};
 use super::open_loop::OpenLoop;
 use super::position::PositionControl;
 use super::torque::TorqueControl;
-use super::{ControlError, Controller};
 use crate::params::Params;
 use crate::Real;
 

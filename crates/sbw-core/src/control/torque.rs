@@ -57,10 +57,11 @@
 //! assert!((u1 - (-0.5 - 110.0 * 1e-3 * 0.5)).abs() < 1e-12);
 //! ```
 
-use super::actuator::Limits;
+use super::controller::Controller;
+use super::error::ControlError;
+use super::limits::Limits;
 use super::measurement::{Measurement, Signals};
 use super::stage::{Pi, Stage};
-use super::{ControlError, Controller};
 use crate::params::Params;
 use crate::reference::{Reference, ReferenceFilter};
 use crate::Real;
