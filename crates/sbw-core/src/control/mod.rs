@@ -26,6 +26,7 @@
 //! | [`actuator`] | [`Actuator`], the output stage and the fault ramp |
 //! | `controller` | the [`Controller`] trait |
 //! | `stage` | what the three laws share: output stage, transfer offset, PI part |
+//! | `tracking` | the filters in front of a law, tracked while it is inactive |
 //! | [`open_loop`], [`torque`], [`position`] | the three laws |
 //! | [`switch`] | [`Haptic`] and [`Kind`] |
 //!
@@ -174,6 +175,7 @@ pub mod position;
 mod stage;
 pub mod switch;
 pub mod torque;
+mod tracking;
 pub mod transfer;
 
 #[cfg(test)]

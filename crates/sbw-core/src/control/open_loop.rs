@@ -36,21 +36,18 @@ use super::error::ControlError;
 use super::limits::Limits;
 use super::measurement::{Measurement, Signals};
 use super::stage::Stage;
+use super::tracking::{TorqueReference, Tracking};
 use crate::params::Params;
-use crate::reference::{Reference, ReferenceFilter};
+use crate::reference::Reference;
 use crate::Real;
 
 /// The open-loop haptic controller (9) (module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct OpenLoop<T: Real> {
-    g_inv_f: ReferenceFilter<T>,
+    /// `G_ref⁻¹F`, tracked while inactive.
+    filters: Tracking<T, TorqueReference<T>>,
     /// Fault ramp, plausibility, actuator, transfer offset.
     stage: Stage<T>,
-    m_ref: T,
-    error: T,
-    /// The filter has seen every sample through the previous period while
-    /// inactive ([`Controller::track`]).
-    tracked: bool,
 }
 
 impl<T: Real> OpenLoop<T> {
@@ -61,11 +58,8 @@ impl<T: Real> OpenLoop<T> {
         let stage = Stage::new(l, p.ts)?;
         let (_, g_inv_f) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
         Ok(OpenLoop {
-            g_inv_f,
+            filters: Tracking::new(TorqueReference::new(g_inv_f)),
             stage,
-            m_ref: T::zero(),
-            error: T::zero(),
-            tracked: false,
         })
     }
 }
@@ -77,54 +71,30 @@ impl<T: Real> Controller<T> for OpenLoop<T> {
             // The bad sample never reaches the filter.
             return u;
         }
-        self.tracked = false;
+        let x = self.filters.step(m);
         // (9): θ_mot > 0 → M_tb,ref > 0 → M_mot > 0 resists by (2).
-        self.m_ref = self.g_inv_f.process(m.theta_mot);
-        self.error = self.m_ref - m.m_tb;
-        self.stage.emit(self.m_ref)
+        self.stage.emit(x.reference)
     }
 
     fn reset(&mut self) {
-        self.g_inv_f.reset();
+        self.filters.reset();
         self.stage.reset();
-        self.m_ref = T::zero();
-        self.error = T::zero();
-        self.tracked = false;
     }
 
     fn track(&mut self, m: &Measurement<T>) {
-        if !self.stage.may_track(m) {
-            self.tracked = false;
-            return;
-        }
-        self.m_ref = self.g_inv_f.process(m.theta_mot);
-        self.error = self.m_ref - m.m_tb;
-        self.tracked = true;
+        self.filters.track(&self.stage, m);
     }
 
     fn signals(&self) -> Signals<T> {
-        let z = T::zero();
-        self.stage.signals(self.m_ref, self.error, z, z)
+        self.filters.signals(&self.stage, T::zero())
     }
 
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        // A fault ramp, if any, continues from the handed-over command.
-        if !self.stage.hand_over(m, m_mot) {
+        let Some(x) = self.filters.prepare(&mut self.stage, m, m_mot) else {
             return;
-        }
-        if !self.tracked {
-            // Not tracked: start from the steady state of the current angle.
-            self.g_inv_f.settle(m.theta_mot);
-        }
-        // What the next step(m) will compute, on a copy (the real filter
-        // takes this sample in that step).
-        self.m_ref = {
-            let mut f = self.g_inv_f;
-            f.process(m.theta_mot)
         };
-        self.error = self.m_ref - m.m_tb;
         // No integrator: the whole difference goes into the decaying offset.
-        self.stage.set_offset(self.stage.command() - self.m_ref);
+        self.stage.set_offset(self.stage.command() - x.reference);
     }
 }
 

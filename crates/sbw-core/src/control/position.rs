@@ -65,6 +65,7 @@ use super::error::ControlError;
 use super::limits::Limits;
 use super::measurement::{Measurement, Signals};
 use super::stage::{Pi, Stage};
+use super::tracking::{Filters, Inputs, Tracking};
 use crate::filter::{BiquadCoeffs, Section, Svf};
 use crate::params::Params;
 use crate::reference::{Reference, ReferenceFilter};
@@ -73,20 +74,53 @@ use crate::Real;
 /// The position controller (25), (29) (module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct PositionControl<T: Real> {
-    g_ref: ReferenceFilter<T>,
-    /// `K_d F·s + K_d2 F·s²` as one section.
-    deriv: Svf<T>,
+    /// `G_ref` and the derivative section, tracked while inactive.
+    filters: Tracking<T, AngleReference<T>>,
     /// `K_p,θ + K_i,θ/s` with anti-windup and the switch fade-in (the
     /// faded-in error is the angle error \[rad\]).
     pi: Pi<T>,
     /// Fault ramp, plausibility, actuator, transfer offset.
     stage: Stage<T>,
-    theta_ref: T,
-    error: T,
-    d: T,
-    /// The filters have seen every sample through the previous period while
-    /// inactive ([`Controller::track`]).
-    tracked: bool,
+}
+
+/// The filters of the position law: `θ_mot,ref = G_ref M_tb`, the angle
+/// error and its filtered derivatives.
+#[derive(Clone, Copy, Debug)]
+struct AngleReference<T: Real> {
+    g_ref: ReferenceFilter<T>,
+    /// `K_d F·s + K_d2 F·s²` as one section.
+    deriv: Svf<T>,
+}
+
+impl<T: Real> Filters<T> for AngleReference<T> {
+    #[inline]
+    fn process(&mut self, m: &Measurement<T>) -> Inputs<T> {
+        let theta_ref = self.g_ref.process(m.m_tb);
+        // (25), (29) with the minus of G_FB,θ folded in: e = θ_mot − θ_mot,ref,
+        // so a motor ahead of its reference gets a positive, restoring M_mot (2).
+        let e = m.theta_mot - theta_ref;
+        Inputs {
+            reference: theta_ref,
+            error: e,
+            derivative: self.deriv.process(e),
+        }
+    }
+
+    fn settle(&mut self, m: &Measurement<T>) {
+        // The steady state of the current sample; the derivative term of a
+        // constant error is exactly 0.
+        self.g_ref.settle(m.m_tb);
+        let e = m.theta_mot - {
+            let mut f = self.g_ref;
+            f.process(m.m_tb)
+        };
+        self.deriv.settle(e);
+    }
+
+    fn reset(&mut self) {
+        self.g_ref.reset();
+        self.deriv.reset();
+    }
 }
 
 /// The f64 design of `K_d F(s) s + K_d2 F(s) s²` at `ts`.
@@ -119,14 +153,9 @@ impl<T: Real> PositionControl<T> {
         let deriv = Svf::new(&derivative_design(p)?)?;
         let g = p.gains.position;
         Ok(PositionControl {
-            g_ref,
-            deriv,
+            filters: Tracking::new(AngleReference { g_ref, deriv }),
             pi: Pi::new(g.kp, g.ki, l, p.ts),
             stage,
-            theta_ref: T::zero(),
-            error: T::zero(),
-            d: T::zero(),
-            tracked: false,
         })
     }
 }
@@ -137,77 +166,37 @@ impl<T: Real> Controller<T> for PositionControl<T> {
         if let Some(u) = self.stage.guard(m) {
             return u;
         }
-        self.tracked = false;
-        self.theta_ref = self.g_ref.process(m.m_tb);
-        // (25), (29) with the minus of G_FB,θ folded in: e = θ_mot − θ_mot,ref,
-        // so a motor ahead of its reference gets a positive, restoring M_mot (2).
-        let e = m.theta_mot - self.theta_ref;
-        self.error = e;
-        self.d = self.deriv.process(e);
+        let x = self.filters.step(m);
         // After a switch the proportional and integral parts fade the error
         // the law had at that moment in; the derivative term acts on the
         // true error (a constant offset has no derivative, its decay a
         // small one).
-        self.pi.step(&mut self.stage, e, self.d)
+        self.pi.step(&mut self.stage, x.error, x.derivative)
     }
 
     fn reset(&mut self) {
-        self.g_ref.reset();
-        self.deriv.reset();
+        self.filters.reset();
         self.pi.reset();
         self.stage.reset();
-        self.theta_ref = T::zero();
-        self.error = T::zero();
-        self.d = T::zero();
-        self.tracked = false;
     }
 
     fn track(&mut self, m: &Measurement<T>) {
-        if !self.stage.may_track(m) {
-            self.tracked = false;
-            return;
-        }
-        self.theta_ref = self.g_ref.process(m.m_tb);
-        self.error = m.theta_mot - self.theta_ref;
-        self.d = self.deriv.process(self.error);
-        self.tracked = true;
+        self.filters.track(&self.stage, m);
     }
 
     fn signals(&self) -> Signals<T> {
-        self.stage
-            .signals(self.theta_ref, self.error, self.pi.integral(), self.d)
+        self.filters.signals(&self.stage, self.pi.integral())
     }
 
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        if !self.stage.hand_over(m, m_mot) {
+        let Some(x) = self.filters.prepare(&mut self.stage, m, m_mot) else {
             return;
-        }
-        if !self.tracked {
-            // Not tracked: steady state of the current sample; the derivative
-            // term of a constant error is exactly 0.
-            self.g_ref.settle(m.m_tb);
-            let e = m.theta_mot - {
-                let mut f = self.g_ref;
-                f.process(m.m_tb)
-            };
-            self.deriv.settle(e);
-        }
-        // What the next step(m) will compute, on copies.
-        self.theta_ref = {
-            let mut f = self.g_ref;
-            f.process(m.m_tb)
-        };
-        let e = m.theta_mot - self.theta_ref;
-        self.error = e;
-        self.d = {
-            let mut f = self.deriv;
-            f.process(e)
         };
         // i + d = M_mot: the integrator carries what the derivative term
         // does not (all of it decays as the offset for the default
         // K_i,θ = 0).
-        let held = self.stage.command() - self.d;
-        self.pi.load(&mut self.stage, e, held);
+        let held = self.stage.command() - x.derivative;
+        self.pi.load(&mut self.stage, x.error, held);
     }
 }
 

@@ -12,7 +12,8 @@
 //!
 //! Both are plain `Copy` state with `#[inline]` steps, so a controller's
 //! `step` compiles to straight-line code (the benches in `benches/core.rs`
-//! measure it).
+//! measure it). The filters in front of each law, and their tracking for
+//! bumpless switching, are in [`tracking`](super::tracking).
 
 use super::actuator::Actuator;
 use super::error::ControlError;

@@ -62,23 +62,20 @@ use super::error::ControlError;
 use super::limits::Limits;
 use super::measurement::{Measurement, Signals};
 use super::stage::{Pi, Stage};
+use super::tracking::{TorqueReference, Tracking};
 use crate::params::Params;
-use crate::reference::{Reference, ReferenceFilter};
+use crate::reference::Reference;
 use crate::Real;
 
 /// The torque controller (13) (module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct TorqueControl<T: Real> {
-    g_inv_f: ReferenceFilter<T>,
+    /// `G_ref⁻¹F`, tracked while inactive.
+    filters: Tracking<T, TorqueReference<T>>,
     /// `K_p,M + K_i,M/s` with anti-windup and the switch fade-in.
     pi: Pi<T>,
     /// Fault ramp, plausibility, actuator, transfer offset.
     stage: Stage<T>,
-    m_ref: T,
-    error: T,
-    /// The filter has seen every sample through the previous period while
-    /// inactive ([`Controller::track`]).
-    tracked: bool,
 }
 
 impl<T: Real> TorqueControl<T> {
@@ -90,12 +87,9 @@ impl<T: Real> TorqueControl<T> {
         let (_, g_inv_f) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
         let g = p.gains.torque;
         Ok(TorqueControl {
-            g_inv_f,
+            filters: Tracking::new(TorqueReference::new(g_inv_f)),
             pi: Pi::new(g.kp, g.ki, l, p.ts),
             stage,
-            m_ref: T::zero(),
-            error: T::zero(),
-            tracked: false,
         })
     }
 }
@@ -106,56 +100,33 @@ impl<T: Real> Controller<T> for TorqueControl<T> {
         if let Some(u) = self.stage.guard(m) {
             return u;
         }
-        self.tracked = false;
-        self.m_ref = self.g_inv_f.process(m.theta_mot);
         // (13): too little torsion-bar torque (M_tb < M_tb,ref) → e > 0 →
         // more motor torque, which by (2) loads the torsion bar.
-        let e = self.m_ref - m.m_tb;
-        self.error = e;
+        let e = self.filters.step(m).error;
         self.pi.step(&mut self.stage, e, T::zero())
     }
 
     fn reset(&mut self) {
-        self.g_inv_f.reset();
+        self.filters.reset();
         self.pi.reset();
         self.stage.reset();
-        self.m_ref = T::zero();
-        self.error = T::zero();
-        self.tracked = false;
     }
 
     fn track(&mut self, m: &Measurement<T>) {
-        if !self.stage.may_track(m) {
-            self.tracked = false;
-            return;
-        }
-        self.m_ref = self.g_inv_f.process(m.theta_mot);
-        self.error = self.m_ref - m.m_tb;
-        self.tracked = true;
+        self.filters.track(&self.stage, m);
     }
 
     fn signals(&self) -> Signals<T> {
-        self.stage
-            .signals(self.m_ref, self.error, self.pi.integral(), T::zero())
+        self.filters.signals(&self.stage, self.pi.integral())
     }
 
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        if !self.stage.hand_over(m, m_mot) {
+        let Some(x) = self.filters.prepare(&mut self.stage, m, m_mot) else {
             return;
-        }
-        if !self.tracked {
-            self.g_inv_f.settle(m.theta_mot);
-        }
-        // What the next step(m) will compute, on a copy.
-        self.m_ref = {
-            let mut f = self.g_inv_f;
-            f.process(m.theta_mot)
         };
-        let e = self.m_ref - m.m_tb;
-        self.error = e;
         // The integrator takes the whole handed-over command.
         let held = self.stage.command();
-        self.pi.load(&mut self.stage, e, held);
+        self.pi.load(&mut self.stage, x.error, held);
     }
 }
 
