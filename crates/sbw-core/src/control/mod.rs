@@ -189,6 +189,6 @@ pub use limits::{Limits, Saturation};
 pub use measurement::{Fault, FaultReason, Measurement, Plausibility, Signal, Signals};
 pub use open_loop::OpenLoop;
 pub use position::PositionControl;
-pub use switch::{Haptic, Kind};
+pub use switch::{Haptic, Kind, UnknownKind};
 pub use torque::TorqueControl;
 pub use transfer::TransferOffset;

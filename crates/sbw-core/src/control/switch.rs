@@ -63,6 +63,7 @@
 //! ```
 
 use core::fmt;
+use core::str::FromStr;
 
 use super::controller::Controller;
 use super::error::ControlError;
@@ -75,6 +76,21 @@ use crate::params::Params;
 use crate::Real;
 
 /// Which haptic controller (paper Fig. 3).
+///
+/// [`Kind::name`] (also its [`Display`](fmt::Display)) is the snake_case
+/// name; [`FromStr`] accepts it and the names of the command line's
+/// `--controller` ([`Kind::NAMES`]).
+///
+/// ```
+/// use sbw_core::control::Kind;
+///
+/// for k in Kind::ALL {
+///     assert_eq!(k.name().parse(), Ok(k));
+///     assert_eq!(k.to_string(), k.name());
+/// }
+/// assert_eq!("open".parse(), Ok(Kind::OpenLoop));
+/// assert_eq!(Kind::OpenLoop.name(), "open_loop");
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Kind {
     /// Open loop (9), Fig. 3(a).
@@ -88,6 +104,11 @@ pub enum Kind {
 impl Kind {
     /// All three.
     pub const ALL: [Kind; 3] = [Kind::OpenLoop, Kind::Torque, Kind::Position];
+
+    /// The names [`FromStr`] accepts: `open`, `torque`, `position` (the
+    /// command line's `--controller`) and `open_loop` ([`Kind::name`] of
+    /// the open loop).
+    pub const NAMES: [&'static str; 4] = ["open", "open_loop", "torque", "position"];
 
     /// The snake_case name used in files, logs and the Python API.
     #[must_use]
@@ -103,6 +124,53 @@ impl Kind {
 impl fmt::Display for Kind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// A controller name that is none of [`Kind::NAMES`].
+///
+/// ```
+/// use sbw_core::control::{Kind, UnknownKind};
+///
+/// assert_eq!("pid".parse::<Kind>(), Err(UnknownKind));
+/// assert_eq!(
+///     UnknownKind.to_string(),
+///     "unknown controller (expected open, open_loop, torque or position)"
+/// );
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownKind;
+
+impl fmt::Display for UnknownKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("unknown controller (expected ")?;
+        let n = Kind::NAMES.len();
+        for (i, name) in Kind::NAMES.iter().enumerate() {
+            let sep = match i {
+                0 => "",
+                _ if i + 1 == n => " or ",
+                _ => ", ",
+            };
+            write!(f, "{sep}{name}")?;
+        }
+        f.write_str(")")
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for UnknownKind {}
+
+impl FromStr for Kind {
+    type Err = UnknownKind;
+    /// Accepts `open` / `open_loop`, `torque`, `position` (exact, lower
+    /// case).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "open" | "open_loop" => Ok(Kind::OpenLoop),
+            "torque" => Ok(Kind::Torque),
+            "position" => Ok(Kind::Position),
+            _ => Err(UnknownKind),
+        }
     }
 }
 
@@ -270,5 +338,24 @@ mod tests {
         assert_eq!(h.signals().fault, None);
         assert_eq!(h.switch_to(Kind::Torque, &m), Ok(()));
         assert_eq!(Kind::Torque.to_string(), "torque");
+    }
+
+    #[test]
+    fn every_accepted_name_parses_and_nothing_else() {
+        for name in Kind::NAMES {
+            let k: Kind = name.parse().unwrap();
+            assert!(k.name() == name || (name == "open" && k == Kind::OpenLoop));
+        }
+        for bad in [
+            "",
+            "Open",
+            "torque ",
+            "open-loop",
+            "none",
+            "reference",
+            "motor",
+        ] {
+            assert_eq!(bad.parse::<Kind>(), Err(UnknownKind), "{bad:?}");
+        }
     }
 }
