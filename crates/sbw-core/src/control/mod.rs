@@ -138,8 +138,9 @@
 //!
 //! ## Numeric type
 //!
-//! Generic over [`Real`] (`f32` / `f64`). Over a 60 s closed-loop chirp the
-//! `f32` and `f64` commands agree to better than 1e-4, RMS-normalised
+//! Generic over [`Real`](crate::Real) (`f32` / `f64`). Over a 60 s
+//! closed-loop chirp the `f32` and `f64` commands agree to better than
+//! 1e-4, RMS-normalised
 //! (measured 3.5e-6 to 3.5e-5 over the three controllers and two drives;
 //! the tests in this module).
 //!
