@@ -164,6 +164,8 @@
 
 #[cfg(test)]
 use crate::params::Params;
+#[cfg(test)]
+use crate::Real;
 
 pub mod actuator;
 mod controller;

@@ -10,7 +10,6 @@ use crate::driver::Excitation;
 use crate::plant::Config;
 use crate::sensor::Sensors;
 use crate::sim::{self, ClosedLoop, Law, Options};
-use crate::Real;
 
 const TS: f64 = 1e-3;
 /// Length of the chirp runs \[s\] and the quiet tail after them \[s\].
