@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
-use sbw::can::candump::{CandumpWriter, Direction};
 use sbw::can::codec::odrive::{EncoderEstimates, NodeId, SetInputTorque};
 use sbw::can::codec::sensowheel::{Command as SwCommand, Feedback};
 use sbw::can::codec::torque_sensor::{TorqueSample, TorqueSensorConfig, TorqueSensorSender};
+use sbw::can::log::candump::{CandumpWriter, Direction};
 use sbw::can::CanFrame;
 
 fn sbw(args: &[&str]) -> (i32, String, String) {

@@ -20,7 +20,7 @@
 use std::time::Duration;
 
 use libfuzzer_sys::fuzz_target;
-use sbw_can::candump::{format_line, parse_line, CandumpReader, Entry, ErrorKind, Payload, CAN_ERR_FLAG};
+use sbw_can::log::candump::{format_line, parse_line, CandumpReader, Entry, ErrorKind, Payload, CAN_ERR_FLAG};
 use sbw_can::codec::odrive;
 use sbw_can::codec::sensowheel;
 use sbw_can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};

@@ -16,9 +16,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use sbw::can::driver::DriveKind;
 use sbw::core::sim;
 
-use super::run::{hil_session, hil_trace, MotorArg, RIG_EXCITATION};
+use super::run::{hil_session, hil_trace, RIG_EXCITATION};
 use super::simulate::{
     build, run_loop, write_log, ConfigArg, ControllerArg, ExcitationArg, SimulateArgs,
 };
@@ -191,7 +192,8 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
                 ControllerArg::Torque => Kind::Torque,
                 _ => Kind::Position,
             };
-            let (mut s, clock) = hil_session(&p, kind, MotorArg::Sensowheel, 1, RIG_EXCITATION, 1)?;
+            let (mut s, clock) =
+                hil_session(&p, kind, DriveKind::SensoWheel, 1, RIG_EXCITATION, 1)?;
             let (trace, fault) = hil_trace(&mut s, &clock, periods);
             if let Some(f) = fault {
                 eprintln!(

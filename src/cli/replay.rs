@@ -13,24 +13,17 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use clap::{Args, ValueEnum};
-use sbw::can::candump::{CandumpReader, Payload};
+use clap::Args;
 use sbw::can::codec::odrive::{self, NodeId};
 use sbw::can::codec::sensowheel::{self, Mode};
 use sbw::can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
+use sbw::can::driver::DriveKind;
 use sbw::can::e2e::E2eStatus;
+use sbw::can::log::candump::{CandumpReader, Payload};
 use sbw::can::{CanFrame, DecodeError};
 
+use super::run::motor_parser;
 use super::Error;
-
-/// The drive protocol on the logged bus.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MotorArg {
-    /// SENSO-Wheel normal mode (0x200, 0x201, 0x210, 0x211).
-    Sensowheel,
-    /// ODrive CANSimple (node id from --node-id).
-    Odrive,
-}
 
 /// Arguments of `sbw replay`.
 #[derive(Args, Debug)]
@@ -38,8 +31,15 @@ pub struct ReplayArgs {
     /// The `candump -L` log to decode.
     pub file: PathBuf,
     /// The drive protocol on the bus.
-    #[arg(long, value_enum, default_value = "sensowheel")]
-    pub motor: MotorArg,
+    #[arg(
+        long,
+        value_parser = motor_parser([
+            "SENSO-Wheel normal mode (0x200, 0x201, 0x210, 0x211)",
+            "ODrive CANSimple (node id from --node-id)",
+        ]),
+        default_value = "sensowheel"
+    )]
+    pub motor: DriveKind,
     /// The ODrive's node id (0..=63; --motor odrive only, default 0).
     #[arg(long)]
     pub node_id: Option<u8>,
@@ -70,7 +70,7 @@ enum Kind {
 }
 
 struct Decoder {
-    motor: MotorArg,
+    motor: DriveKind,
     node: NodeId,
     sensor: TorqueSensorReceiver,
     sensor_id: u32,
@@ -87,14 +87,14 @@ impl Decoder {
             return Kind::Known("torque_sensor");
         }
         match self.motor {
-            MotorArg::Sensowheel => match u16::try_from(id).unwrap_or(u16::MAX) {
+            DriveKind::SensoWheel => match u16::try_from(id).unwrap_or(u16::MAX) {
                 sensowheel::CONTROL_ID => Kind::Known("sensowheel.control"),
                 sensowheel::COMMAND_ID => Kind::Known("sensowheel.command"),
                 sensowheel::STATUS_ID => Kind::Known("sensowheel.status"),
                 sensowheel::FEEDBACK_ID => Kind::Known("sensowheel.feedback"),
                 _ => Kind::Unknown,
             },
-            MotorArg::Odrive => match odrive::split_id(id) {
+            DriveKind::ODrive => match odrive::split_id(id) {
                 Some((node, cmd)) if node == self.node => match cmd {
                     odrive::cmd::HEARTBEAT => Kind::Known("odrive.heartbeat"),
                     odrive::cmd::SET_AXIS_STATE => Kind::Known("odrive.set_axis_state"),
@@ -237,7 +237,7 @@ fn secs(d: Duration) -> String {
 /// Run `sbw replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     let node_raw = match (args.motor, args.node_id) {
-        (MotorArg::Sensowheel, Some(_)) => {
+        (DriveKind::SensoWheel, Some(_)) => {
             return Err("--node-id applies to --motor odrive only".into())
         }
         (_, n) => n.unwrap_or(0),

@@ -21,19 +21,23 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 use sbw::can::bus::{CanBus, SocketCanBus, Tap, VirtualBus};
 use sbw::can::clock::{Clock, RtClock, SimClock};
 use sbw::can::codec::odrive::NodeId;
 use sbw::can::codec::torque_sensor::TorqueSensorConfig;
-use sbw::can::driver::{MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig};
-use sbw::can::hil::{
-    HilBus, PlantSim, PlantStart, Rig, RigSample, Session, TickReport, VirtualDrive, VirtualODrive,
-    VirtualODriveConfig, VirtualSensoWheel, VirtualTorqueSensor,
+use sbw::can::driver::{
+    DriveKind, MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig,
 };
+use sbw::can::hil::{
+    HilBus, PlantSim, PlantStart, Rig, RigSample, VirtualDrive, VirtualODrive, VirtualODriveConfig,
+    VirtualSensoWheel, VirtualTorqueSensor,
+};
+use sbw::can::log::thread::{Logger, LoggerConfig};
 use sbw::can::log::Channel;
-use sbw::can::logger::{Logger, LoggerConfig};
 use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
+use sbw::can::session::{Session, TickReport};
 use sbw::can::supervisor::{SafeState, SupervisorConfig};
 use sbw::core::control::{Controller, Haptic, Kind, Limits};
 use sbw::core::driver::Excitation;
@@ -43,14 +47,21 @@ use sbw::core::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
 
 use super::{load_params, Error};
 
-/// Which drive protocol.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MotorArg {
-    /// SENSO-Wheel normal mode (0x200/0x201/0x210/0x211).
-    Sensowheel,
-    /// ODrive CANSimple.
-    Odrive,
+/// `--motor`: a [`DriveKind`] by its [`name`](DriveKind::name), each
+/// possible value with its line of `help` (in [`DriveKind::ALL`] order).
+pub fn motor_parser(help: [&'static str; 2]) -> impl TypedValueParser<Value = DriveKind> {
+    let values = DriveKind::ALL
+        .into_iter()
+        .zip(help)
+        .map(|(k, h)| PossibleValue::new(k.name()).help(h));
+    PossibleValuesParser::new(values).try_map(|s| s.parse::<DriveKind>())
 }
+
+/// The help of `--motor`'s values in `sbw run` and `sbw virtual-wheel`.
+const MOTOR_HELP: [&str; 2] = [
+    "SENSO-Wheel normal mode (0x200/0x201/0x210/0x211)",
+    "ODrive CANSimple",
+];
 
 /// Which haptic controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -81,8 +92,8 @@ pub struct RunArgs {
     #[arg(long, default_value = "virtual")]
     bus: String,
     /// The drive's protocol.
-    #[arg(long, value_enum, default_value_t = MotorArg::Sensowheel)]
-    motor: MotorArg,
+    #[arg(long, value_parser = motor_parser(MOTOR_HELP), default_value_t = DriveKind::SensoWheel)]
+    motor: DriveKind,
     /// ODrive node id (0..=63).
     #[arg(long, default_value_t = 1)]
     node_id: u8,
@@ -169,20 +180,20 @@ fn node(id: u8) -> Result<NodeId, Error> {
 }
 
 /// The host's driver for `motor`.
-pub fn host_driver(motor: MotorArg, node_id: u8) -> Result<Box<dyn MotorDriver>, Error> {
+pub fn host_driver(motor: DriveKind, node_id: u8) -> Result<Box<dyn MotorDriver>, Error> {
     Ok(match motor {
-        MotorArg::Sensowheel => Box::new(SensoWheel::new(SensoWheelConfig::default())),
-        MotorArg::Odrive => Box::new(ODrive::new(ODriveConfig::new(node(node_id)?))),
+        DriveKind::SensoWheel => Box::new(SensoWheel::new(SensoWheelConfig::default())),
+        DriveKind::ODrive => Box::new(ODrive::new(ODriveConfig::new(node(node_id)?))),
     })
 }
 
 /// The simulated drive for `motor`.
-pub fn virtual_drive(motor: MotorArg, node_id: u8) -> Result<VirtualDrive, Error> {
+pub fn virtual_drive(motor: DriveKind, node_id: u8) -> Result<VirtualDrive, Error> {
     Ok(match motor {
-        MotorArg::Sensowheel => {
+        DriveKind::SensoWheel => {
             VirtualDrive::SensoWheel(VirtualSensoWheel::new(Default::default()))
         }
-        MotorArg::Odrive => {
+        DriveKind::ODrive => {
             VirtualDrive::ODrive(VirtualODrive::new(VirtualODriveConfig::new(node(node_id)?)))
         }
     })
@@ -200,7 +211,7 @@ pub const TAP_FRAMES: usize = 64;
 pub fn hil_session(
     p: &Params,
     kind: Kind,
-    motor: MotorArg,
+    motor: DriveKind,
     node_id: u8,
     excitation: Excitation,
     seed: u64,
@@ -310,7 +321,7 @@ impl RunStats {
         r: &TickReport,
         smp: &Sample,
         tap: &mut Tap<B, TAP_FRAMES>,
-        log: Option<&mut sbw::can::logger::LogSender>,
+        log: Option<&mut sbw::can::log::thread::LogSender>,
         at: Duration,
         wait: bool,
     ) {
@@ -360,7 +371,7 @@ fn channels() -> Vec<Channel> {
 
 /// Push one sample to the logger, topic by topic (allocation-free). A run
 /// in simulated time (`wait`) waits for room rather than drop records.
-fn log_sample(tx: &mut sbw::can::logger::LogSender, at: Duration, s: &Sample, wait: bool) {
+fn log_sample(tx: &mut sbw::can::log::thread::LogSender, at: Duration, s: &Sample, wait: bool) {
     if wait {
         tx.wait_for_room(CHANNELS.len());
     }
@@ -376,7 +387,7 @@ fn log_sample(tx: &mut sbw::can::logger::LogSender, at: Duration, s: &Sample, wa
 /// candump), or just forget them; returns how many did not fit the tap.
 fn log_frames<B: CanBus>(
     tap: &mut Tap<B, TAP_FRAMES>,
-    tx: Option<&mut sbw::can::logger::LogSender>,
+    tx: Option<&mut sbw::can::log::thread::LogSender>,
     at: Duration,
     wait: bool,
 ) -> u64 {
@@ -419,7 +430,7 @@ fn logger(
     meta: &[(&str, String)],
     flush: Duration,
     fsync: bool,
-) -> Result<Option<(sbw::can::logger::LogSender, Logger)>, Error> {
+) -> Result<Option<(sbw::can::log::thread::LogSender, Logger)>, Error> {
     if out.is_none() && candump.is_none() {
         return Ok(None);
     }
@@ -458,7 +469,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     let meta = [
         ("controller", kind.to_string()),
         ("bus", args.bus.clone()),
-        ("motor", format!("{:?}", args.motor).to_lowercase()),
+        ("motor", args.motor.name().to_string()),
         ("config", "impedance".to_string()),
         ("params_toml", p.to_toml()),
         ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
@@ -624,8 +635,8 @@ pub struct VirtualWheelArgs {
     #[arg(long)]
     bus: String,
     /// The drive protocol to answer.
-    #[arg(long, value_enum, default_value_t = MotorArg::Sensowheel)]
-    motor: MotorArg,
+    #[arg(long, value_parser = motor_parser(MOTOR_HELP), default_value_t = DriveKind::SensoWheel)]
+    motor: DriveKind,
     /// ODrive node id (0..=63).
     #[arg(long, default_value_t = 1)]
     node_id: u8,
@@ -677,9 +688,12 @@ pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
     let clock = RtClock::new();
     let t0 = clock.now();
     let periods = (args.duration / p.ts).round() as u64;
+    // The protocol's name with a capital initial (`Sensowheel`, `Odrive`).
+    let (first, rest) = args.motor.name().split_at(1);
     println!(
-        "virtual {:?} on socketcan:{iface} for {} s",
-        args.motor, args.duration
+        "virtual {}{rest} on socketcan:{iface} for {} s",
+        first.to_ascii_uppercase(),
+        args.duration
     );
     let summary = paced(periods, |_| rig.tick(clock.now() - t0))?;
     println!("{summary}");

@@ -47,11 +47,11 @@ pub use embedded_can::{ExtendedId, Frame as EmbeddedFrame, Id, StandardId};
 pub mod codec;
 pub mod e2e;
 pub mod frame;
+pub mod status;
+pub mod supervisor;
 
 #[cfg(feature = "std")]
 pub mod bus;
-#[cfg(feature = "std")]
-pub mod candump;
 #[cfg(feature = "std")]
 pub mod clock;
 #[cfg(feature = "std")]
@@ -61,13 +61,9 @@ pub mod hil;
 #[cfg(feature = "std")]
 pub mod log;
 #[cfg(feature = "std")]
-pub mod logger;
-#[cfg(feature = "std")]
-pub mod ring;
-#[cfg(feature = "std")]
 pub mod runtime;
 #[cfg(feature = "std")]
-pub mod supervisor;
+pub mod session;
 
 pub use codec::{DecodeError, EncodeError};
 pub use frame::CanFrame;

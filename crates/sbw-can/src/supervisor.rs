@@ -5,16 +5,16 @@
 //!
 //! | check | trips when | reason |
 //! |---|---|---|
-//! | drive feedback | no fresh sample (unchanged [`Feedback::seq`]) for [`feedback_timeout_cycles`](SupervisorConfig::feedback_timeout_cycles) consecutive periods (default 3) | [`FaultReason::FeedbackTimeout`] |
-//! | drive status | the last status (SENSO 0x210, ODrive heartbeat) older than the driver's [`status_timeout`](crate::driver::MotorDriver::status_timeout) | [`FaultReason::StatusTimeout`] |
-//! | drive state | the drive reports an error word, another mode, left ON, or sent an undecodable frame | [`FaultReason::Drive`] |
-//! | torque sensor E2E | a corrupted frame (`ERROR`) in [`e2e_error_limit`](SupervisorConfig::e2e_error_limit) consecutive periods (default 1: at once) | [`FaultReason::TorqueSensor`] |
-//! | torque sensor freshness | no `OK` sample (`NODATA`, `REPEATED`, `WRONGSEQUENCE`) for [`sensor_timeout_cycles`](SupervisorConfig::sensor_timeout_cycles) periods (default 3) | [`FaultReason::TorqueSensor`] with the last status |
-//! | torque sensor diagnosis | the sensor flags itself faulty or saturated, or sends the invalid marker | [`FaultReason::SensorDiagnosis`] |
-//! | plausibility | a non-finite value; \|M_tb\| beyond the sensor range; an angle step faster than [`max_rate`](SupervisorConfig::max_rate) | [`FaultReason::NonFinite`], [`FaultReason::OutOfRange`], [`FaultReason::AngleJump`] |
-//! | torque sensor stuck | every fresh `M_tb` bit-for-bit the same while the motor turned 0.05 rad and the command spanned 1 Nm ([`frozen_m_tb`](SupervisorConfig::frozen_m_tb)) | [`FaultReason::Frozen`] |
-//! | controller | the controller latched its own plausibility fault | [`FaultReason::Controller`] |
-//! | bus | bus-off or an operating-system error ([`BusError::is_fatal`]) | [`FaultReason::Bus`] |
+//! | drive feedback | no fresh sample (unchanged [`Feedback::seq`]) for [`feedback_timeout_cycles`](SupervisorConfig::feedback_timeout_cycles) consecutive periods (default 3) | [`TripReason::FeedbackTimeout`] |
+//! | drive status | the last status (SENSO 0x210, ODrive heartbeat) older than the driver's [`status_timeout`](crate::driver::MotorDriver::status_timeout) | [`TripReason::StatusTimeout`] |
+//! | drive state | the drive reports an error word, another mode, left ON, or sent an undecodable frame | [`TripReason::Drive`] |
+//! | torque sensor E2E | a corrupted frame (`ERROR`) in [`e2e_error_limit`](SupervisorConfig::e2e_error_limit) consecutive periods (default 1: at once) | [`TripReason::TorqueSensor`] |
+//! | torque sensor freshness | no `OK` sample (`NODATA`, `REPEATED`, `WRONGSEQUENCE`) for [`sensor_timeout_cycles`](SupervisorConfig::sensor_timeout_cycles) periods (default 3) | [`TripReason::TorqueSensor`] with the last status |
+//! | torque sensor diagnosis | the sensor flags itself faulty or saturated, or sends the invalid marker | [`TripReason::SensorDiagnosis`] |
+//! | plausibility | a non-finite value; \|M_tb\| beyond the sensor range; an angle step faster than [`max_rate`](SupervisorConfig::max_rate) | [`TripReason::NonFinite`], [`TripReason::OutOfRange`], [`TripReason::AngleJump`] |
+//! | torque sensor stuck | every fresh `M_tb` bit-for-bit the same while the motor turned 0.05 rad and the command spanned 1 Nm ([`frozen_m_tb`](SupervisorConfig::frozen_m_tb)) | [`TripReason::Frozen`] |
+//! | controller | the controller latched its own plausibility fault | [`TripReason::Controller`] |
+//! | bus | bus-off or an operating-system error ([`BusFaultOf::is_fatal`]) | [`TripReason::Bus`] |
 //!
 //! Stale periods that have not timed out yet reuse the last good value
 //! (the controller keeps running on a held measurement for at most
@@ -56,21 +56,31 @@
 //!
 //! # Safe state
 //!
-//! The first failing check latches a [`Fault`] (reason, period, time).
-//! From then on [`Supervisor::limit`] ignores the controller and ramps
-//! the torque from the last command to zero at
+//! The first failing check latches a [`Trip`] (reason, period, time).
+//! From then on [`limit`](SupervisorOf::limit) ignores the controller
+//! and ramps the torque from the last command to zero at
 //! [`ramp_slope`](SupervisorConfig::ramp_slope) (default 100 Nm/s, 75 ms
 //! from the rated 7.5 Nm), then asks once for the drive to be disabled
-//! ([`SafeState::Disabled`]). The fault stays latched, whatever later
-//! periods look like, until [`Supervisor::reset`]; only the first reason is
-//! kept (later ones are consequences).
+//! ([`SafeState::Disabled`]). The trip stays latched, whatever later
+//! periods look like, until [`reset`](SupervisorOf::reset); only the
+//! first reason is kept (later ones are consequences).
 //!
 //! Everything here is `Copy` data and per-period O(1) arithmetic: no heap,
-//! no panics.
+//! no panics, no std.
+//!
+//! # Host and firmware
+//!
+//! The types that carry a bus fault are generic over its operating-system
+//! detail `Os` ([`BusFaultOf`]): [`SupervisorOf`], [`ObservationOf`],
+//! [`TripOf`], [`TripReasonOf`]. With std, [`Supervisor`], [`Observation`],
+//! [`Trip`] and [`TripReason`] are these with `std::io::ErrorKind`, the
+//! detail of the host's [`BusError`](crate::bus::BusError). Firmware
+//! without an operating system uses `SupervisorOf<Infallible>`
+//! ([`BareBusFault`](crate::status::BareBusFault)).
 //!
 //! ```
-//! use std::time::Duration;
-//! use sbw_can::supervisor::{FaultReason, Observation, SafeState, Supervisor, SupervisorConfig};
+//! use core::time::Duration;
+//! use sbw_can::supervisor::{Observation, SafeState, Supervisor, SupervisorConfig, TripReason};
 //!
 //! let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
 //! // Three periods without drive feedback: latched on the third.
@@ -78,7 +88,7 @@
 //!     let obs = Observation::at(Duration::from_millis(k));
 //!     s.observe(&obs);
 //! }
-//! assert!(matches!(s.fault().unwrap().reason, FaultReason::FeedbackTimeout { .. }));
+//! assert!(matches!(s.fault().unwrap().reason, TripReason::FeedbackTimeout { .. }));
 //! let out = s.limit(0.0);
 //! assert_eq!(s.state(), SafeState::Disabled); // nothing to ramp from 0
 //! assert!(out.disable);
@@ -87,42 +97,32 @@
 //! ```
 
 use core::fmt;
-use std::time::Duration;
+use core::time::Duration;
 
-use crate::bus::BusError;
+use sbw_core::control::Signal;
+
 use crate::codec::torque_sensor::{Reception, TorqueSample};
-use crate::driver::{DriveFault, DriveStatus, Feedback};
 use crate::e2e::E2eStatus;
+use crate::status::{BusFaultOf, DriveFault, DriveStatus, Feedback, OsErrorDetail};
 
-/// A measured or computed signal the supervisor checks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Signal {
-    /// Motor angle θ_mot.
-    ThetaMot,
-    /// Motor rate ω_mot.
-    OmegaMot,
-    /// Torsion-bar torque M_tb.
-    MTb,
-    /// Motor torque M_mot (command, or as reported by the drive).
-    MMot,
-}
+/// The host's supervisor: bus faults carry `std::io::ErrorKind`.
+#[cfg(feature = "std")]
+pub type Supervisor = SupervisorOf<std::io::ErrorKind>;
+/// The host's observation of one period.
+#[cfg(feature = "std")]
+pub type Observation = ObservationOf<std::io::ErrorKind>;
+/// The host's latched trip.
+#[cfg(feature = "std")]
+pub type Trip = TripOf<std::io::ErrorKind>;
+/// The host's trip reason.
+#[cfg(feature = "std")]
+pub type TripReason = TripReasonOf<std::io::ErrorKind>;
 
-impl Signal {
-    /// The snake_case name used in logs.
-    #[must_use]
-    pub const fn name(self) -> &'static str {
-        match self {
-            Signal::ThetaMot => "theta_mot",
-            Signal::OmegaMot => "omega_mot",
-            Signal::MTb => "m_tb",
-            Signal::MMot => "m_mot",
-        }
-    }
-}
-
-/// Why the supervisor went to the safe state. Small and `Copy`.
+/// Why the supervisor went to the safe state. Small and `Copy`. `Os` is
+/// the bus fault's operating-system detail ([`BusFaultOf`]); the host
+/// names this [`TripReason`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FaultReason {
+pub enum TripReasonOf<Os> {
     /// No fresh drive feedback for this many consecutive periods.
     FeedbackTimeout {
         /// Periods without a fresh sample.
@@ -157,49 +157,50 @@ pub enum FaultReason {
     /// The controller latched its own plausibility fault.
     Controller(sbw_core::control::Fault),
     /// The bus is unusable (bus-off, interface gone).
-    Bus(BusError),
+    Bus(BusFaultOf<Os>),
     /// A command could not be sent or encoded (the drive error's text is
     /// logged by the caller; this keeps the fault `Copy`).
     SendFailed,
 }
 
-impl fmt::Display for FaultReason {
+impl<Os: OsErrorDetail> fmt::Display for TripReasonOf<Os> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            FaultReason::FeedbackTimeout { cycles } => {
+            TripReasonOf::FeedbackTimeout { cycles } => {
                 write!(f, "no drive feedback for {cycles} periods")
             }
-            FaultReason::StatusTimeout => f.write_str("drive status (heartbeat) timed out"),
-            FaultReason::Drive(d) => write!(f, "drive fault: {d}"),
-            FaultReason::TorqueSensor { status, cycles } => {
+            TripReasonOf::StatusTimeout => f.write_str("drive status (heartbeat) timed out"),
+            TripReasonOf::Drive(d) => write!(f, "drive fault: {d}"),
+            TripReasonOf::TorqueSensor { status, cycles } => {
                 write!(f, "torque sensor E2E {status} for {cycles} periods")
             }
-            FaultReason::SensorDiagnosis => {
+            TripReasonOf::SensorDiagnosis => {
                 f.write_str("torque sensor reports its measurement invalid or saturated")
             }
-            FaultReason::NonFinite(s) => write!(f, "{} is not finite", s.name()),
-            FaultReason::OutOfRange(s) => write!(f, "{} beyond its range", s.name()),
-            FaultReason::AngleJump => f.write_str("implausible motor angle jump"),
-            FaultReason::Frozen(s) => write!(f, "{} frozen while the motor turned", s.name()),
-            FaultReason::Controller(c) => write!(f, "controller fault: {c}"),
-            FaultReason::Bus(e) => write!(f, "CAN bus: {e}"),
-            FaultReason::SendFailed => f.write_str("a drive command could not be sent"),
+            TripReasonOf::NonFinite(s) => write!(f, "{} is not finite", s.name()),
+            TripReasonOf::OutOfRange(s) => write!(f, "{} beyond its range", s.name()),
+            TripReasonOf::AngleJump => f.write_str("implausible motor angle jump"),
+            TripReasonOf::Frozen(s) => write!(f, "{} frozen while the motor turned", s.name()),
+            TripReasonOf::Controller(c) => write!(f, "controller fault: {c}"),
+            TripReasonOf::Bus(e) => write!(f, "CAN bus: {e}"),
+            TripReasonOf::SendFailed => f.write_str("a drive command could not be sent"),
         }
     }
 }
 
-/// A latched fault: why, and when it was detected.
+/// A latched trip: why, and when it was detected. The host names this
+/// [`Trip`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Fault {
+pub struct TripOf<Os> {
     /// Why.
-    pub reason: FaultReason,
+    pub reason: TripReasonOf<Os>,
     /// The period (counted from the last reset, 0-based) it was detected in.
     pub tick: u64,
     /// The time of that period's observation.
     pub at: Duration,
 }
 
-impl fmt::Display for Fault {
+impl<Os: OsErrorDetail> fmt::Display for TripOf<Os> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
@@ -239,7 +240,7 @@ pub struct SupervisorConfig {
     /// [`FrozenCheck::DEFAULT`]: 0.05 rad and 1 Nm; `None`: off): every
     /// fresh torque sample bit-for-bit equal while the motor turned and the
     /// command changed that much is a sensor stuck at a plausible value
-    /// ([`FaultReason::Frozen`]). See the
+    /// ([`TripReason::Frozen`]). See the
     /// [module docs](self#the-frozen-m_tb-check) for why a working loop
     /// cannot do that.
     pub frozen_m_tb: Option<FrozenCheck>,
@@ -267,7 +268,7 @@ impl Default for SupervisorConfig {
 /// ([module docs](self#the-frozen-m_tb-check)): a fresh torque sample with
 /// the same bits as every one since that value first came, while the motor
 /// angle is `travel` from where it was then and the command has spanned
-/// `command` since, trips [`FaultReason::Frozen`].
+/// `command` since, trips [`TripReason::Frozen`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrozenCheck {
     /// Motor travel \[rad\], > 0.
@@ -297,6 +298,7 @@ impl fmt::Display for ConfigError {
     }
 }
 
+#[cfg(feature = "std")]
 impl std::error::Error for ConfigError {}
 
 impl SupervisorConfig {
@@ -380,9 +382,10 @@ impl SensorCycle {
     }
 }
 
-/// What the supervisor sees in one period.
+/// What the supervisor sees in one period. The host names this
+/// [`Observation`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Observation {
+pub struct ObservationOf<Os> {
     /// The time of this period.
     pub now: Duration,
     /// The driver's newest feedback ([`crate::driver::MotorDriver::feedback`]).
@@ -392,16 +395,16 @@ pub struct Observation {
     /// The torque sensor this period (`None`: no sensor is supervised).
     pub sensor: Option<SensorCycle>,
     /// A bus error met while receiving this period.
-    pub bus_error: Option<BusError>,
+    pub bus_error: Option<BusFaultOf<Os>>,
     /// The controller's latched fault, if any.
     pub controller_fault: Option<sbw_core::control::Fault>,
 }
 
-impl Observation {
+impl<Os> ObservationOf<Os> {
     /// Nothing observed at `now` (fill in the fields that apply).
     #[must_use]
     pub const fn at(now: Duration) -> Self {
-        Observation {
+        ObservationOf {
             now,
             feedback: None,
             status: None,
@@ -452,13 +455,15 @@ struct Frozen {
     command: (f64, f64),
 }
 
-/// The supervisor's state; see the [module docs](self).
+/// The supervisor's state; see the [module docs](self). `Os` is the bus
+/// fault's operating-system detail ([`BusFaultOf`]); the host names this
+/// [`Supervisor`].
 #[derive(Clone, Copy, Debug)]
-pub struct Supervisor {
+pub struct SupervisorOf<Os> {
     cfg: SupervisorConfig,
     ramp_step: f64,
     tick: u64,
-    fault: Option<Fault>,
+    fault: Option<TripOf<Os>>,
     state: SafeState,
     last_command: f64,
     last_seq: Option<u32>,
@@ -475,7 +480,7 @@ pub struct Supervisor {
     now: Duration,
 }
 
-impl Supervisor {
+impl<Os: Copy> SupervisorOf<Os> {
     /// A supervisor in [`SafeState::Running`], nothing seen yet.
     pub fn new(cfg: SupervisorConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
@@ -484,7 +489,7 @@ impl Supervisor {
 
     /// Running, nothing seen, for an already validated `cfg`.
     fn fresh(cfg: SupervisorConfig) -> Self {
-        Supervisor {
+        SupervisorOf {
             cfg,
             ramp_step: cfg.ramp_slope * cfg.ts.as_secs_f64(),
             tick: 0,
@@ -511,7 +516,7 @@ impl Supervisor {
 
     /// The latched fault.
     #[must_use]
-    pub fn fault(&self) -> Option<Fault> {
+    pub fn fault(&self) -> Option<TripOf<Os>> {
         self.fault
     }
 
@@ -545,9 +550,9 @@ impl Supervisor {
     }
 
     /// Latch `reason` at this period unless a fault is latched already.
-    pub fn trip(&mut self, reason: FaultReason, now: Duration) {
+    pub fn trip(&mut self, reason: TripReasonOf<Os>, now: Duration) {
         if self.fault.is_none() {
-            self.fault = Some(Fault {
+            self.fault = Some(TripOf {
                 reason,
                 tick: self.tick,
                 at: now,
@@ -557,7 +562,7 @@ impl Supervisor {
     }
 
     /// Check one period; returns the latched fault (new or old).
-    pub fn observe(&mut self, o: &Observation) -> Option<Fault> {
+    pub fn observe(&mut self, o: &ObservationOf<Os>) -> Option<TripOf<Os>> {
         self.now = o.now;
         if let Some(reason) = self.first_failure(o) {
             self.trip(reason, o.now);
@@ -566,23 +571,23 @@ impl Supervisor {
         self.fault
     }
 
-    fn first_failure(&mut self, o: &Observation) -> Option<FaultReason> {
+    fn first_failure(&mut self, o: &ObservationOf<Os>) -> Option<TripReasonOf<Os>> {
         if let Some(e) = o.bus_error {
             if e.is_fatal() {
-                return Some(FaultReason::Bus(e));
+                return Some(TripReasonOf::Bus(e));
             }
         }
         if let Some((status, timeout)) = o.status {
             if let Some(d) = status.fault {
-                return Some(FaultReason::Drive(d));
+                return Some(TripReasonOf::Drive(d));
             }
             match status.updated_at {
                 Some(t) if o.now.saturating_sub(t) <= timeout => {}
-                _ => return Some(FaultReason::StatusTimeout),
+                _ => return Some(TripReasonOf::StatusTimeout),
             }
         }
         if let Some(c) = o.controller_fault {
-            return Some(FaultReason::Controller(c));
+            return Some(TripReasonOf::Controller(c));
         }
 
         // Drive feedback: freshness, then plausibility of a fresh sample.
@@ -594,17 +599,17 @@ impl Supervisor {
                 for (s, v) in [
                     (Signal::ThetaMot, fb.theta_mot),
                     (Signal::OmegaMot, fb.omega_mot),
-                    (Signal::MMot, fb.m_mot.unwrap_or(0.0)),
+                    (Signal::Command, fb.m_mot.unwrap_or(0.0)),
                 ] {
                     if !v.is_finite() {
-                        return Some(FaultReason::NonFinite(s));
+                        return Some(TripReasonOf::NonFinite(s));
                     }
                 }
                 if let Some((prev, at)) = self.good_theta {
                     let dt = fb.at.saturating_sub(at).as_secs_f64();
                     let allowed = self.cfg.max_rate * dt + self.cfg.angle_tolerance;
                     if (fb.theta_mot - prev).abs() > allowed {
-                        return Some(FaultReason::AngleJump);
+                        return Some(TripReasonOf::AngleJump);
                     }
                 }
                 self.good_theta = Some((fb.theta_mot, fb.at));
@@ -613,7 +618,7 @@ impl Supervisor {
             _ => {
                 self.missed_feedback += 1;
                 if self.missed_feedback >= self.cfg.feedback_timeout_cycles {
-                    return Some(FaultReason::FeedbackTimeout {
+                    return Some(TripReasonOf::FeedbackTimeout {
                         cycles: self.missed_feedback,
                     });
                 }
@@ -628,7 +633,7 @@ impl Supervisor {
                 if c.status == E2eStatus::Error {
                     self.e2e_errors += 1;
                     if self.e2e_errors >= self.cfg.e2e_error_limit {
-                        return Some(FaultReason::TorqueSensor {
+                        return Some(TripReasonOf::TorqueSensor {
                             status: E2eStatus::Error,
                             cycles: self.e2e_errors,
                         });
@@ -640,24 +645,24 @@ impl Supervisor {
                     Some(Ok(s)) => {
                         self.stale_sensor = 0;
                         if s.fault || s.saturated {
-                            return Some(FaultReason::SensorDiagnosis);
+                            return Some(TripReasonOf::SensorDiagnosis);
                         }
                         if !s.m_tb.is_finite() {
-                            return Some(FaultReason::NonFinite(Signal::MTb));
+                            return Some(TripReasonOf::NonFinite(Signal::MTb));
                         }
                         if s.m_tb.abs() > self.cfg.m_tb_range {
-                            return Some(FaultReason::OutOfRange(Signal::MTb));
+                            return Some(TripReasonOf::OutOfRange(Signal::MTb));
                         }
                         if self.frozen_while_turning(s.m_tb, theta) {
-                            return Some(FaultReason::Frozen(Signal::MTb));
+                            return Some(TripReasonOf::Frozen(Signal::MTb));
                         }
                         m_tb = Some(s.m_tb);
                     }
-                    Some(Err(_)) => return Some(FaultReason::SensorDiagnosis),
+                    Some(Err(_)) => return Some(TripReasonOf::SensorDiagnosis),
                     None => {
                         self.stale_sensor += 1;
                         if self.stale_sensor >= self.cfg.sensor_timeout_cycles {
-                            return Some(FaultReason::TorqueSensor {
+                            return Some(TripReasonOf::TorqueSensor {
                                 status: c.status,
                                 cycles: self.stale_sensor,
                             });
@@ -700,7 +705,7 @@ impl Supervisor {
     }
 
     /// This period's command: the controller's `m_mot` while running (a
-    /// non-finite one trips [`FaultReason::NonFinite`]`(MMot)` and is never
+    /// non-finite one trips [`TripReason::NonFinite`]`(Command)` and is never
     /// passed on), else the next step of the ramp to zero, then nothing.
     pub fn limit(&mut self, m_mot: f64) -> Output {
         if self.state == SafeState::Running {
@@ -712,7 +717,7 @@ impl Supervisor {
                     disable: false,
                 };
             }
-            self.trip(FaultReason::NonFinite(Signal::MMot), self.now);
+            self.trip(TripReasonOf::NonFinite(Signal::Command), self.now);
         }
         match self.state {
             SafeState::Ramping => {
@@ -765,7 +770,7 @@ mod tests {
     fn ramp_reaches_zero_at_the_slope_then_disables_once() {
         let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
         assert_eq!(s.limit(2.0).m_mot, 2.0);
-        s.trip(FaultReason::StatusTimeout, Duration::ZERO);
+        s.trip(TripReason::StatusTimeout, Duration::ZERO);
         let mut n = 0;
         let mut disables = 0;
         loop {
@@ -793,7 +798,7 @@ mod tests {
         assert_eq!(s.observe(&o), None);
         // 0.06 rad in 1 ms: a glitch.
         o.feedback = Some(fb(3, 2, 0.10));
-        assert_eq!(s.observe(&o).unwrap().reason, FaultReason::AngleJump);
+        assert_eq!(s.observe(&o).unwrap().reason, TripReason::AngleJump);
     }
 
     #[test]

@@ -23,9 +23,10 @@ use sbw_can::codec::odrive::NodeId;
 use sbw_can::codec::torque_sensor::TorqueSensorConfig;
 use sbw_can::driver::{MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig};
 use sbw_can::hil::{
-    HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualODrive, VirtualODriveConfig,
+    HilBus, PlantSim, PlantStart, VirtualDrive, VirtualODrive, VirtualODriveConfig,
     VirtualSensoWheel,
 };
+use sbw_can::session::Session;
 use sbw_can::supervisor::{SafeState, SupervisorConfig};
 use sbw_core::control::{Haptic, Kind, Limits};
 use sbw_core::driver::Excitation;

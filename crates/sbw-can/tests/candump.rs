@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use proptest::prelude::*;
-use sbw_can::candump::{self, format_line, parse_line, Direction, Payload};
 use sbw_can::embedded_can::{ExtendedId, StandardId};
+use sbw_can::log::candump::{self, format_line, parse_line, Direction, Payload};
 use sbw_can::{CanFrame, EmbeddedFrame as _};
 
 fn frame() -> impl Strategy<Value = CanFrame> {

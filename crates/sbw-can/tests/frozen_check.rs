@@ -10,8 +10,9 @@ use sbw_can::bus::VirtualBus;
 use sbw_can::clock::SimClock;
 use sbw_can::codec::torque_sensor::TorqueSensorConfig;
 use sbw_can::driver::{SensoWheel, SensoWheelConfig};
-use sbw_can::hil::{HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualSensoWheel};
-use sbw_can::supervisor::{FaultReason, SupervisorConfig};
+use sbw_can::hil::{HilBus, PlantSim, PlantStart, VirtualDrive, VirtualSensoWheel};
+use sbw_can::session::Session;
+use sbw_can::supervisor::{SupervisorConfig, TripReason};
 use sbw_core::control::{Haptic, Kind, Limits};
 use sbw_core::driver::Excitation;
 use sbw_core::params::Params;
@@ -21,7 +22,7 @@ use sbw_core::sim::Options;
 const PERIODS: usize = 5000;
 
 /// The largest |M_mot| applied, and the fault that latched, if any.
-fn run(p: &Params, config: Config, kind: Kind, ex: Excitation) -> (f64, Option<FaultReason>) {
+fn run(p: &Params, config: Config, kind: Kind, ex: Excitation) -> (f64, Option<TripReason>) {
     let limits = Limits {
         quantum: Some(Limits::SENSO_QUANTUM),
         ..Limits::default()
@@ -77,7 +78,7 @@ fn frozen_m_tb_check_never_trips_a_working_loop() {
                 for ex in excitations {
                     let (peak, fault) = run(&p, config, kind, ex);
                     assert!(
-                        !matches!(fault, Some(FaultReason::Frozen(_))),
+                        !matches!(fault, Some(TripReason::Frozen(_))),
                         "{config:?} {kind} {ex:?}: {fault:?}"
                     );
                     saturated += usize::from(peak >= Limits::default().m_max);

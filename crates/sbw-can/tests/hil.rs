@@ -42,9 +42,10 @@ use sbw_can::codec::sensowheel::{POSITION_STEP, RATE_STEP, TORQUE_STEP};
 use sbw_can::codec::torque_sensor::TorqueSensorConfig;
 use sbw_can::driver::{DriveKind, MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig};
 use sbw_can::hil::{
-    HilBus, PlantSim, PlantStart, RigSample, Session, TickReport, VirtualDrive, VirtualODrive,
-    VirtualODriveConfig, VirtualSensoWheel,
+    HilBus, PlantSim, PlantStart, RigSample, VirtualDrive, VirtualODrive, VirtualODriveConfig,
+    VirtualSensoWheel,
 };
+use sbw_can::session::{Session, TickReport};
 use sbw_can::supervisor::{SafeState, SupervisorConfig};
 use sbw_core::control::{Haptic, Kind, Limits};
 use sbw_core::driver::Excitation;

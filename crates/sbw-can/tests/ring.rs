@@ -3,10 +3,10 @@
 
 use std::time::Duration;
 
-use sbw_can::candump::{self, Direction};
+use sbw_can::log::candump::{self, Direction};
+use sbw_can::log::ring;
+use sbw_can::log::thread::{Logger, LoggerConfig, FRAME_CHANNELS};
 use sbw_can::log::Channel;
-use sbw_can::logger::{Logger, LoggerConfig, FRAME_CHANNELS};
-use sbw_can::ring;
 use sbw_can::CanFrame;
 
 fn dir() -> std::path::PathBuf {

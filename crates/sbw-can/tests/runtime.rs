@@ -13,8 +13,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use sbw_can::clock::{Clock, RtClock, SimClock};
+use sbw_can::log::thread::{Logger, LoggerConfig};
 use sbw_can::log::Channel;
-use sbw_can::logger::{Logger, LoggerConfig};
 use sbw_can::runtime::{RtOutcome, RtRequest, Runtime, RuntimeConfig, StopReason};
 use sbw_can::CanFrame;
 

@@ -10,9 +10,10 @@ use sbw_can::codec::torque_sensor::TorqueSample;
 use sbw_can::driver::{DriveFault, DriveStatus, Feedback, PowerState};
 use sbw_can::e2e::E2eStatus;
 use sbw_can::supervisor::{
-    FaultReason, Observation, SafeState, SensorCycle, Signal, Supervisor, SupervisorConfig,
+    Observation, SafeState, SensorCycle, Supervisor, SupervisorConfig, TripReason,
 };
 use sbw_can::DecodeError;
+use sbw_core::control::Signal;
 
 const MS: Duration = Duration::from_millis(1);
 
@@ -82,7 +83,7 @@ fn sup() -> Supervisor {
 fn trips_after(
     s: &mut Supervisor,
     mut f: impl FnMut(&mut Feed) -> Observation,
-) -> (u32, FaultReason) {
+) -> (u32, TripReason) {
     let mut feed = Feed::new();
     // Two healthy periods first.
     for _ in 0..2 {
@@ -125,7 +126,7 @@ fn feedback_timeout_after_the_configured_periods_holding_the_last_value() {
                 assert_eq!(f, None);
                 assert_eq!(s.measurement().unwrap().0, held, "held over a stale period");
             } else {
-                assert_eq!(f.unwrap().reason, FaultReason::FeedbackTimeout { cycles });
+                assert_eq!(f.unwrap().reason, TripReason::FeedbackTimeout { cycles });
             }
         }
     }
@@ -148,7 +149,7 @@ fn status_timeout_and_drive_faults() {
     });
     // Status last at t = 0, timeout 35 ms, observations from t = 3 ms on:
     // the first period beyond 35 ms is t = 36 ms, the 34th.
-    assert_eq!((n, r), (34, FaultReason::StatusTimeout));
+    assert_eq!((n, r), (34, TripReason::StatusTimeout));
 
     let mut s = sup();
     let fault = DriveFault::SensoErrors(ErrorFlags::OVERCURRENT);
@@ -165,7 +166,7 @@ fn status_timeout_and_drive_faults() {
         ));
         o
     });
-    assert_eq!((n, r), (1, FaultReason::Drive(fault)));
+    assert_eq!((n, r), (1, TripReason::Drive(fault)));
     assert_eq!(
         r.to_string(),
         "drive fault: SENSO-Wheel error bits 0x0001 (overcurrent)"
@@ -189,7 +190,7 @@ fn only_fatal_bus_errors_trip() {
     o.bus_error = Some(BusError::BusOff);
     assert_eq!(
         s.observe(&o).unwrap().reason,
-        FaultReason::Bus(BusError::BusOff)
+        TripReason::Bus(BusError::BusOff)
     );
 }
 
@@ -207,7 +208,7 @@ fn e2e_errors_trip_at_the_limit_and_stale_sensor_periods_at_the_timeout() {
     assert_eq!(n, 1);
     assert_eq!(
         r,
-        FaultReason::TorqueSensor {
+        TripReason::TorqueSensor {
             status: E2eStatus::Error,
             cycles: 1
         }
@@ -232,7 +233,7 @@ fn e2e_errors_trip_at_the_limit_and_stale_sensor_periods_at_the_timeout() {
             });
             o
         });
-        assert_eq!((n, r), (3, FaultReason::TorqueSensor { status, cycles: 3 }));
+        assert_eq!((n, r), (3, TripReason::TorqueSensor { status, cycles: 3 }));
     }
 }
 
@@ -261,22 +262,22 @@ fn one_lost_sensor_frame_costs_two_stale_periods_and_is_tolerated() {
 #[test]
 fn plausibility_checks() {
     type Edit = fn(&mut Observation);
-    let cases: [(Edit, FaultReason); 7] = [
+    let cases: [(Edit, TripReason); 7] = [
         (
             |o| o.feedback.as_mut().unwrap().theta_mot = f64::NAN,
-            FaultReason::NonFinite(Signal::ThetaMot),
+            TripReason::NonFinite(Signal::ThetaMot),
         ),
         (
             |o| o.feedback.as_mut().unwrap().omega_mot = f64::INFINITY,
-            FaultReason::NonFinite(Signal::OmegaMot),
+            TripReason::NonFinite(Signal::OmegaMot),
         ),
         (
             |o| o.feedback.as_mut().unwrap().theta_mot += 0.2,
-            FaultReason::AngleJump,
+            TripReason::AngleJump,
         ),
         (
             |o| o.sensor.as_mut().unwrap().sample = Some(Ok(TorqueSample::new(-20.5))),
-            FaultReason::OutOfRange(Signal::MTb),
+            TripReason::OutOfRange(Signal::MTb),
         ),
         (
             |o| {
@@ -285,14 +286,14 @@ fn plausibility_checks() {
                     ..TorqueSample::new(3.0)
                 }))
             },
-            FaultReason::SensorDiagnosis,
+            TripReason::SensorDiagnosis,
         ),
         (
             |o| {
                 o.sensor.as_mut().unwrap().sample =
                     Some(Err(DecodeError::OutOfRange { field: "M_tb" }))
             },
-            FaultReason::SensorDiagnosis,
+            TripReason::SensorDiagnosis,
         ),
         (
             |o| {
@@ -301,7 +302,7 @@ fn plausibility_checks() {
                     reason: sbw_core::control::FaultReason::OutOfRange,
                 })
             },
-            FaultReason::Controller(sbw_core::control::Fault {
+            TripReason::Controller(sbw_core::control::Fault {
                 signal: sbw_core::control::Signal::MTb,
                 reason: sbw_core::control::FaultReason::OutOfRange,
             }),
@@ -323,7 +324,7 @@ fn trips_with_commands(
     s: &mut Supervisor,
     edit: impl Fn(u32, &mut Observation),
     u: impl Fn(u32) -> f64,
-) -> Option<(u32, FaultReason)> {
+) -> Option<(u32, TripReason)> {
     let mut feed = Feed::new();
     for k in 1..=1000 {
         let mut o = feed.obs();
@@ -348,7 +349,7 @@ fn frozen_m_tb_while_the_motor_turns_and_the_command_moves() {
     let theta = |k: u32| 0.001 * f64::from(k);
     let want = (1..).find(|&k| theta(k) - theta(1) >= 0.05).unwrap();
     let r = trips_with_commands(&mut sup(), stuck, |k| 0.05 * f64::from(k));
-    assert_eq!(r, Some((want, FaultReason::Frozen(Signal::MTb))));
+    assert_eq!(r, Some((want, TripReason::Frozen(Signal::MTb))));
     assert!(
         (50..=52).contains(&want),
         "{want}: 50 mrad at 1 mrad per period"
@@ -358,7 +359,7 @@ fn frozen_m_tb_while_the_motor_turns_and_the_command_moves() {
     let u = |k: u32| 0.01 * f64::from(k);
     let want = (2..).find(|&k| u(k - 1) - u(0) >= 1.0).unwrap();
     let r = trips_with_commands(&mut sup(), stuck, u);
-    assert_eq!(r, Some((want, FaultReason::Frozen(Signal::MTb))));
+    assert_eq!(r, Some((want, TripReason::Frozen(Signal::MTb))));
     assert_eq!(want, 101);
 
     // A driver turning the wheel against a saturated motor: M_tb constant
@@ -441,7 +442,7 @@ fn the_ramp_follows_the_slope_from_a_negative_command_and_never_passes_nan() {
     let o = s.limit(f64::NAN);
     assert_eq!(
         s.fault().unwrap().reason,
-        FaultReason::NonFinite(Signal::MMot)
+        TripReason::NonFinite(Signal::Command)
     );
     assert_eq!(o.m_mot, -0.95);
     let mut prev = o.m_mot;

@@ -3,7 +3,7 @@
 //! | type | what |
 //! |---|---|
 //! | [`CanBus`] | send, receive with timeout, non-blocking receive, acceptance filters |
-//! | [`BusError`] | timeouts, error frames (bus-off, error-passive, controller problems, ...) and I/O, as one small `Copy` enum |
+//! | [`BusError`] | timeouts, error frames (bus-off, error-passive, controller problems, ...) and I/O, as one small `Copy` enum ([`BusFaultOf`] with the OS's error kind) |
 //! | [`Filter`] | an acceptance filter with SocketCAN's `id`/`mask` semantics |
 //! | [`VirtualBus`] | in-process, deterministic, simulated time, injectable faults |
 //! | `SocketCanBus` | Linux SocketCAN (`socketcan` feature) |
@@ -28,11 +28,11 @@
 //! assert!(wheel.receive(Duration::from_millis(1)).unwrap_err().is_timeout());
 //! ```
 
-use std::fmt;
 use std::time::Duration;
 
 use embedded_can::Frame;
 
+pub use crate::status::BusFaultOf;
 use crate::CanFrame;
 
 mod error_frame;
@@ -208,121 +208,10 @@ impl Filter {
 /// `CAN_EFF_FLAG` of `linux/can.h`: the extended-format bit of an id word.
 const EFF_FLAG: u32 = 0x8000_0000;
 
-/// What went wrong on the bus. Small and `Copy`, so a driver can latch it
-/// as a fault reason.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum BusError {
-    /// No frame within the timeout (not an error of the bus; cf.
-    /// socketcan-rs's `ShouldRetry`).
-    Timeout,
-    /// The transmit queue is full; the frame was not sent.
-    TxQueueFull,
-    /// The controller is bus-off: it neither sends nor receives until
-    /// restarted.
-    BusOff,
-    /// The controller is error-passive (an error counter ≥ 128): it still
-    /// works, but the bus is seriously disturbed.
-    ErrorPassive,
-    /// An error counter reached the warning level (≥ 96).
-    ErrorWarning,
-    /// Frames were lost: the controller's or the socket's receive buffer,
-    /// or the transmit buffer, overflowed.
-    Overrun,
-    /// A transmitted frame was not acknowledged (no other node on the bus,
-    /// or all of them off).
-    NoAck,
-    /// A transmission did not complete in time.
-    TxTimeout,
-    /// Protocol violation on the bus (bit, stuff, form or CRC error).
-    Protocol,
-    /// Arbitration was lost (informational; the controller retries).
-    LostArbitration,
-    /// Transceiver fault (wiring: CANH/CANL open or shorted).
-    Transceiver,
-    /// The controller restarted after bus-off (informational).
-    Restarted,
-    /// The controller is back to error-active (informational).
-    BackToErrorActive,
-    /// A controller problem the driver did not specify.
-    Controller,
-    /// An error frame whose class bits are unknown (the bits).
-    UnknownError(u32),
-    /// A frame the bus cannot carry as a classic CAN frame.
-    InvalidFrame,
-    /// An operating-system I/O error (interface missing, down, ...).
-    Io {
-        /// The portable kind.
-        kind: std::io::ErrorKind,
-        /// The OS error number, when there is one (kept for the message:
-        /// many CAN socket errors have no specific kind).
-        errno: Option<i32>,
-    },
-}
-
-impl BusError {
-    /// A timeout: nothing is wrong, nothing came (socketcan-rs's
-    /// `should_retry`).
-    #[must_use]
-    pub const fn is_timeout(&self) -> bool {
-        matches!(self, BusError::Timeout)
-    }
-
-    /// The bus is unusable until an outside action (restart, reconnect):
-    /// bus-off and operating-system I/O errors.
-    #[must_use]
-    pub const fn is_fatal(&self) -> bool {
-        matches!(self, BusError::BusOff | BusError::Io { .. })
-    }
-
-    /// Frames may have been lost, but the bus still works.
-    #[must_use]
-    pub const fn frames_lost(&self) -> bool {
-        matches!(
-            self,
-            BusError::Overrun | BusError::TxQueueFull | BusError::NoAck | BusError::TxTimeout
-        )
-    }
-}
-
-impl fmt::Display for BusError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            BusError::Timeout => f.write_str("receive timed out"),
-            BusError::TxQueueFull => f.write_str("transmit queue full"),
-            BusError::BusOff => f.write_str("controller is bus-off"),
-            BusError::ErrorPassive => f.write_str("controller is error-passive"),
-            BusError::ErrorWarning => f.write_str("controller error counters at warning level"),
-            BusError::Overrun => f.write_str("buffer overflow: frames lost"),
-            BusError::NoAck => f.write_str("frame not acknowledged"),
-            BusError::TxTimeout => f.write_str("transmission timed out"),
-            BusError::Protocol => f.write_str("protocol violation on the bus"),
-            BusError::LostArbitration => f.write_str("arbitration lost"),
-            BusError::Transceiver => f.write_str("transceiver (wiring) fault"),
-            BusError::Restarted => f.write_str("controller restarted"),
-            BusError::BackToErrorActive => f.write_str("controller back to error-active"),
-            BusError::Controller => f.write_str("unspecified controller problem"),
-            BusError::UnknownError(bits) => write!(f, "unknown error frame (class 0x{bits:03X})"),
-            BusError::InvalidFrame => f.write_str("not a classic CAN frame"),
-            BusError::Io { errno: Some(n), .. } => {
-                write!(f, "I/O error: {}", std::io::Error::from_raw_os_error(*n))
-            }
-            BusError::Io { kind, errno: None } => write!(f, "I/O error: {kind}"),
-        }
-    }
-}
-
-impl std::error::Error for BusError {}
-
-impl embedded_can::Error for BusError {
-    fn kind(&self) -> embedded_can::ErrorKind {
-        use embedded_can::ErrorKind;
-        match self {
-            BusError::Overrun => ErrorKind::Overrun,
-            BusError::NoAck => ErrorKind::Acknowledge,
-            _ => ErrorKind::Other,
-        }
-    }
-}
+/// What went wrong on the bus, with the operating system's
+/// [`std::io::ErrorKind`] as the detail of an I/O error (the variants and
+/// their texts: [`BusFaultOf`]).
+pub type BusError = BusFaultOf<std::io::ErrorKind>;
 
 impl From<std::io::Error> for BusError {
     fn from(e: std::io::Error) -> Self {

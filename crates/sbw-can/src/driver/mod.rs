@@ -51,14 +51,13 @@ use std::time::Duration;
 
 use crate::bus::{BusError, CanBus};
 use crate::clock::Clock;
-use crate::codec::odrive::AxisError;
-use crate::codec::sensowheel::ErrorFlags;
-use crate::codec::{DecodeError, EncodeError};
+use crate::codec::EncodeError;
 use crate::CanFrame;
 
 pub mod odrive;
 pub mod sensowheel;
 
+pub use crate::status::{DriveFault, DriveStatus, Feedback, PowerState};
 pub use odrive::{ODrive, ODriveConfig};
 pub use sensowheel::{SensoWheel, SensoWheelConfig};
 
@@ -72,6 +71,9 @@ pub enum DriveKind {
 }
 
 impl DriveKind {
+    /// Every protocol, in the order the command line lists them.
+    pub const ALL: [DriveKind; 2] = [DriveKind::SensoWheel, DriveKind::ODrive];
+
     /// The name used in logs and on the command line.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -88,110 +90,29 @@ impl fmt::Display for DriveKind {
     }
 }
 
-/// The drive's power state, common to both protocols.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PowerState {
-    /// No status received yet.
-    Unknown,
-    /// Power stage off (SENSO OFF; ODrive IDLE or any non-control state).
-    Off,
-    /// Powered, no torque (SENSO READY; ODrive has no such state).
-    Ready,
-    /// Torque follows the command (SENSO ON; ODrive CLOSED_LOOP_CONTROL).
-    On,
-    /// The drive latched an error (see [`DriveStatus::fault`]).
-    Error,
-}
+impl core::str::FromStr for DriveKind {
+    type Err = UnknownDriveKind;
 
-impl fmt::Display for PowerState {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            PowerState::Unknown => "unknown",
-            PowerState::Off => "off",
-            PowerState::Ready => "ready",
-            PowerState::On => "on",
-            PowerState::Error => "error",
-        })
+    /// The [`name`](DriveKind::name): `sensowheel` or `odrive`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        DriveKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or(UnknownDriveKind)
     }
 }
 
-/// A problem the drive reports, or a frame from it that made no sense.
+/// A name that is not a [`DriveKind`]'s.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DriveFault {
-    /// The SENSO-Wheel's error word (non-empty).
-    SensoErrors(ErrorFlags),
-    /// The ODrive's axis error word (non-empty).
-    AxisErrors(AxisError),
-    /// The drive left the ON state without being asked (e.g. an ODrive
-    /// axis that dropped to IDLE).
-    LeftOn {
-        /// The state it reported.
-        now: PowerState,
-    },
-    /// The drive runs in a mode this driver does not control (SENSO mode
-    /// nibble, or its CAN watchdog reported off).
-    WrongMode,
-    /// A frame with the drive's id that does not decode.
-    BadFrame {
-        /// Its CAN id.
-        id: u16,
-        /// Why it does not decode.
-        error: DecodeError,
-    },
-}
+pub struct UnknownDriveKind;
 
-impl fmt::Display for DriveFault {
+impl fmt::Display for UnknownDriveKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            DriveFault::SensoErrors(e) => write!(f, "SENSO-Wheel error bits 0x{:04X} ({e})", e.0),
-            DriveFault::AxisErrors(e) => write!(f, "ODrive axis error 0x{:08X} ({e})", e.0),
-            DriveFault::LeftOn { now } => write!(f, "drive left ON by itself (now {now})"),
-            DriveFault::WrongMode => {
-                f.write_str("drive not in normal mode with its CAN watchdog armed")
-            }
-            DriveFault::BadFrame { id, error } => {
-                write!(f, "bad frame 0x{id:03X} from drive: {error}")
-            }
-        }
+        f.write_str("unknown drive protocol (expected sensowheel or odrive)")
     }
 }
 
-/// What the drive last said about itself.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct DriveStatus {
-    /// The power state.
-    pub state: PowerState,
-    /// The fault the drive reports (or the last undecodable frame), if any.
-    pub fault: Option<DriveFault>,
-    /// When the last status frame (SENSO 0x210, ODrive Heartbeat) arrived.
-    pub updated_at: Option<Duration>,
-}
-
-impl DriveStatus {
-    /// Nothing received yet.
-    pub const UNKNOWN: DriveStatus = DriveStatus {
-        state: PowerState::Unknown,
-        fault: None,
-        updated_at: None,
-    };
-}
-
-/// One feedback sample (SI units; [signs](self#signs)).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Feedback {
-    /// Motor angle θ_mot \[rad\].
-    pub theta_mot: f64,
-    /// Motor rate ω_mot \[rad/s\].
-    pub omega_mot: f64,
-    /// The motor torque `M_mot` the drive reports applying \[Nm\], where the
-    /// protocol carries it (SENSO yes, ODrive's estimates frame no).
-    pub m_mot: Option<f64>,
-    /// When the frame arrived (the caller's `now`).
-    pub at: Duration,
-    /// Counts feedback frames since bring-up: a changed `seq` is a fresh
-    /// sample.
-    pub seq: u32,
-}
+impl std::error::Error for UnknownDriveKind {}
 
 /// Why a set-up step failed. Names the node and, where the drive said
 /// something, what it said.

@@ -1,5 +1,5 @@
-//! Hardware-in-the-loop: the rig simulated as CAN nodes, and the host's
-//! loop body that drives a real or virtual rig.
+//! Hardware-in-the-loop: the rig simulated as CAN nodes. The host side
+//! that drives it, a real rig or this one, is [`crate::session`].
 //!
 //! | type | side | what |
 //! |---|---|---|
@@ -9,7 +9,6 @@
 //! | [`VirtualTorqueSensor`] | rig | E2E-protected `M_tb` frames, with sensor-side faults |
 //! | [`Rig`] | rig | all of the above on bus handles, one 1 ms period per [`Rig::tick`] (`sbw virtual-wheel` runs this on SocketCAN) |
 //! | [`HilBus`] | host | the host's port on a [`VirtualBus`](crate::bus::VirtualBus) with a rig attached; waiting advances the rig |
-//! | [`Session`] | host | controller + [`MotorDriver`](crate::driver::MotorDriver) + E2E receiver + [`Supervisor`](crate::supervisor::Supervisor), one period per [`Session::tick`] (`sbw run` calls this) |
 //!
 //! Everything is deterministic under [`SimClock`](crate::clock::SimClock):
 //! the same seed and the same calls give the same frames, bit for bit.
@@ -20,7 +19,8 @@
 //! use sbw_can::clock::{Clock, SimClock};
 //! use sbw_can::codec::torque_sensor::TorqueSensorConfig;
 //! use sbw_can::driver::{SensoWheel, SensoWheelConfig};
-//! use sbw_can::hil::{HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualSensoWheel};
+//! use sbw_can::hil::{HilBus, PlantSim, PlantStart, VirtualDrive, VirtualSensoWheel};
+//! use sbw_can::session::Session;
 //! use sbw_can::supervisor::{SafeState, SupervisorConfig};
 //! use sbw_core::control::{Haptic, Kind, Limits};
 //! use sbw_core::driver::Excitation;
@@ -54,12 +54,10 @@ pub mod odrive;
 pub mod plant;
 pub mod rig;
 pub mod sensowheel;
-pub mod session;
 pub mod torque_sensor;
 
 pub use odrive::{VirtualODrive, VirtualODriveConfig};
 pub use plant::PlantSim;
 pub use rig::{HilBus, PlantStart, Rig, RigSample, VirtualDrive};
 pub use sensowheel::{VirtualSensoWheel, VirtualSensoWheelConfig};
-pub use session::{Session, SessionError, TickReport, MAX_FRAMES_PER_TICK};
 pub use torque_sensor::VirtualTorqueSensor;

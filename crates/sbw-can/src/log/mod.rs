@@ -1,5 +1,17 @@
-//! Signal logs: MCAP (Foxglove-readable, JSON-schema channels) and CSV with
-//! the same columns.
+//! Logging: signal logs (MCAP, Foxglove-readable with JSON-schema
+//! channels, and CSV with the same columns), raw-frame logs and the
+//! logging thread that writes both off the loop.
+//!
+//! | module | what |
+//! |---|---|
+//! | this module | [`Channel`], [`Log`]: a signal log, MCAP or CSV by extension |
+//! | [`mcap`], [`csv`] | the two writers behind [`Log`] |
+//! | [`ring`] | the preallocated SPSC ring buffer between the loop and the logging thread |
+//! | [`thread`] | the logging thread: raw frames and signals into MCAP and candump, periodic flushes |
+//! | [`candump`] | `candump -L` text logs: writer and line-numbered parser |
+//! | [`read`] | reading MCAP and CSV logs back into signals |
+//! | [`guard`] | the record-length guard of the MCAP reader |
+//! | [`recover`] | completing an MCAP log that was cut off |
 //!
 //! A log is a fixed set of [`Channel`]s, each a topic with named numeric
 //! fields, declared up front. Every record carries the simulation or bus
@@ -16,11 +28,14 @@
 //! log.finish().unwrap();
 //! ```
 
+pub mod candump;
 pub mod csv;
 pub mod guard;
 pub mod mcap;
 pub mod read;
 pub mod recover;
+pub mod ring;
+pub mod thread;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

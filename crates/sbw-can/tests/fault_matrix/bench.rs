@@ -10,9 +10,10 @@ use sbw_can::codec::sensowheel::{DriveState, FEEDBACK_ID};
 use sbw_can::codec::torque_sensor::TorqueSensorConfig;
 use sbw_can::driver::{DriveKind, MotorDriver, ODrive, ODriveConfig, SensoWheel, SensoWheelConfig};
 use sbw_can::hil::{
-    HilBus, PlantSim, PlantStart, RigSample, Session, TickReport, VirtualDrive, VirtualODrive,
-    VirtualODriveConfig, VirtualSensoWheel,
+    HilBus, PlantSim, PlantStart, RigSample, VirtualDrive, VirtualODrive, VirtualODriveConfig,
+    VirtualSensoWheel,
 };
+use sbw_can::session::{Session, TickReport};
 use sbw_can::supervisor::{SafeState, SupervisorConfig};
 use sbw_core::control::{Haptic, Kind, Limits};
 use sbw_core::params::Params;

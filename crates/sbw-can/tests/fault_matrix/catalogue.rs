@@ -8,7 +8,8 @@ use sbw_can::codec::odrive::{cmd, AxisError};
 use sbw_can::codec::sensowheel::{ErrorFlags, STATUS_ID};
 use sbw_can::driver::{DriveFault, DriveKind};
 use sbw_can::e2e::E2eStatus;
-use sbw_can::supervisor::{FaultReason, Signal};
+use sbw_can::supervisor::TripReason;
+use sbw_core::control::Signal;
 
 use crate::bench::{node, Bench};
 use crate::moment::Moment;
@@ -26,7 +27,7 @@ pub enum Expect {
     /// than the fault-free run's in the same window plus the moment's
     /// margin, stays latched until reset.
     Trips {
-        reason: fn(&FaultReason) -> bool,
+        reason: fn(&TripReason) -> bool,
         bound_ms: u64,
     },
     /// Nothing in the supervisor looks at this: the applied torque stays
@@ -159,14 +160,14 @@ fn set_status_drop(b: &mut Bench, p: f64) {
     );
 }
 
-fn feedback_timeout(r: &FaultReason) -> bool {
-    matches!(r, FaultReason::FeedbackTimeout { cycles: 3 })
+fn feedback_timeout(r: &TripReason) -> bool {
+    matches!(r, TripReason::FeedbackTimeout { cycles: 3 })
 }
 
-fn sensor_nodata(r: &FaultReason) -> bool {
+fn sensor_nodata(r: &TripReason) -> bool {
     matches!(
         r,
-        FaultReason::TorqueSensor {
+        TripReason::TorqueSensor {
             status: E2eStatus::NoData,
             cycles: 3
         }
@@ -244,7 +245,7 @@ pub fn catalogue() -> Vec<Fault> {
                 reason: |r| {
                     matches!(
                         r,
-                        FaultReason::TorqueSensor {
+                        TripReason::TorqueSensor {
                             status: E2eStatus::Error,
                             ..
                         }
@@ -288,7 +289,7 @@ pub fn catalogue() -> Vec<Fault> {
                 reason: |r| {
                     matches!(
                         r,
-                        FaultReason::TorqueSensor {
+                        TripReason::TorqueSensor {
                             status: E2eStatus::Repeated,
                             cycles: 3
                         }
@@ -306,7 +307,7 @@ pub fn catalogue() -> Vec<Fault> {
             "sensor invalid marker",
             "SensorDiagnosis",
             Expect::Trips {
-                reason: |r| matches!(r, FaultReason::SensorDiagnosis),
+                reason: |r| matches!(r, TripReason::SensorDiagnosis),
                 bound_ms: 0,
             },
         )
@@ -317,7 +318,7 @@ pub fn catalogue() -> Vec<Fault> {
             "M_tb beyond sensor range (25 Nm)",
             "OutOfRange(m_tb)",
             Expect::Trips {
-                reason: |r| matches!(r, FaultReason::OutOfRange(Signal::MTb)),
+                reason: |r| matches!(r, TripReason::OutOfRange(Signal::MTb)),
                 bound_ms: 0,
             },
         )
@@ -336,7 +337,7 @@ pub fn catalogue() -> Vec<Fault> {
             // Depends on how fast the driver turns: 0.05 rad at the
             // moments' 0.9–1.2 rad/s.
             _ => Expect::Trips {
-                reason: |r| matches!(r, FaultReason::Frozen(Signal::MTb)),
+                reason: |r| matches!(r, TripReason::Frozen(Signal::MTb)),
                 bound_ms: 100,
             },
         })
@@ -354,7 +355,7 @@ pub fn catalogue() -> Vec<Fault> {
             "drive frames",
             Sender::Drive,
             "FeedbackTimeout",
-            feedback_timeout as fn(&FaultReason) -> bool,
+            feedback_timeout as fn(&TripReason) -> bool,
         ),
         (
             "torque-sensor frames",
@@ -444,7 +445,7 @@ pub fn catalogue() -> Vec<Fault> {
             "host bus-off",
             "Bus(BusOff); the drive's own watchdog removes the torque",
             Expect::Trips {
-                reason: |r| matches!(r, FaultReason::Bus(BusError::BusOff)),
+                reason: |r| matches!(r, TripReason::Bus(BusError::BusOff)),
                 bound_ms: 0,
             },
         )
@@ -472,7 +473,7 @@ pub fn catalogue() -> Vec<Fault> {
                 "drive status lost (0x210 / heartbeats)",
                 "StatusTimeout",
                 Expect::Trips {
-                    reason: |r| matches!(r, FaultReason::StatusTimeout),
+                    reason: |r| matches!(r, TripReason::StatusTimeout),
                     bound_ms,
                 },
             )
@@ -486,7 +487,7 @@ pub fn catalogue() -> Vec<Fault> {
             "angle jump (encoder glitch +0.5 rad)",
             "AngleJump",
             Expect::Trips {
-                reason: |r| matches!(r, FaultReason::AngleJump),
+                reason: |r| matches!(r, TripReason::AngleJump),
                 bound_ms: 0,
             },
         )
@@ -501,7 +502,7 @@ pub fn catalogue() -> Vec<Fault> {
             "Drive(SENSO error bits)",
             Expect::Trips {
                 reason: |r| {
-                    matches!(r, FaultReason::Drive(DriveFault::SensoErrors(e)) if e.contains(ErrorFlags::OVERTEMPERATURE))
+                    matches!(r, TripReason::Drive(DriveFault::SensoErrors(e)) if e.contains(ErrorFlags::OVERTEMPERATURE))
                 },
                 // The host polls the status every 10 periods.
                 bound_ms: 10,
@@ -522,7 +523,7 @@ pub fn catalogue() -> Vec<Fault> {
             "Drive(ODrive axis error)",
             Expect::Trips {
                 reason: |r| {
-                    matches!(r, FaultReason::Drive(DriveFault::AxisErrors(e)) if e.contains(AxisError::MOTOR_FAILED))
+                    matches!(r, TripReason::Drive(DriveFault::AxisErrors(e)) if e.contains(AxisError::MOTOR_FAILED))
                 },
                 // Reported by the next 100 ms heartbeat; the axis itself
                 // drops to IDLE (torque off) at once.
@@ -543,7 +544,7 @@ pub fn catalogue() -> Vec<Fault> {
             "non-finite value (NaN position estimate)",
             "NonFinite(theta_mot)",
             Expect::Trips {
-                reason: |r| matches!(r, FaultReason::NonFinite(Signal::ThetaMot)),
+                reason: |r| matches!(r, TripReason::NonFinite(Signal::ThetaMot)),
                 bound_ms: 0,
             },
         )

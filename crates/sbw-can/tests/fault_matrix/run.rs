@@ -8,7 +8,7 @@ use sbw_can::codec::odrive::AxisError;
 use sbw_can::codec::sensowheel::ErrorFlags;
 use sbw_can::driver::DriveKind;
 use sbw_can::hil::VirtualDrive;
-use sbw_can::supervisor::{FaultReason, SafeState, SupervisorConfig};
+use sbw_can::supervisor::{SafeState, SupervisorConfig, TripReason};
 use sbw_core::control::{Kind, Limits};
 
 use crate::bench::Bench;
@@ -155,11 +155,11 @@ fn safe_from(safe: &[bool]) -> Option<usize> {
 /// torque at detection at the supervisor's slope, plus the bus's one-period
 /// delay and one for rounding, plus what the fault itself delays the
 /// commands by; on a dead bus the drive's own watchdog.
-fn safe_bound(r: &FaultReason, drive: DriveKind, det: u64, ramp_from: f64, late: u64) -> u64 {
+fn safe_bound(r: &TripReason, drive: DriveKind, det: u64, ramp_from: f64, late: u64) -> u64 {
     let slope = SupervisorConfig::default().ramp_slope;
     match (r, drive) {
-        (FaultReason::Bus(_), DriveKind::SensoWheel) => 10 + 2,
-        (FaultReason::Bus(_), DriveKind::ODrive) => 200 + 2,
+        (TripReason::Bus(_), DriveKind::SensoWheel) => 10 + 2,
+        (TripReason::Bus(_), DriveKind::ODrive) => 200 + 2,
         _ => det + (ramp_from / (slope * 1e-3)).ceil() as u64 + 2 + late,
     }
 }
@@ -179,7 +179,7 @@ pub fn run(f: &Fault, drive: DriveKind, moment: Moment, refs: &mut References) -
     };
     let reference = refs.get(drive, moment).torque.clone();
     let mut c = Cell::new(moment, expect, bound);
-    let mut detected: Option<(u64, FaultReason)> = None;
+    let mut detected: Option<(u64, TripReason)> = None;
     let mut b = Bench::running(drive, moment);
     let t0 = b.s.bus().rig().next_tick();
     let m_prev = b.last().m_mot_applied;
@@ -272,7 +272,7 @@ fn check_safe_state(
     f: &Fault,
     drive: DriveKind,
     at: u64,
-    r: FaultReason,
+    r: TripReason,
 ) {
     let limit = safe_bound(&r, drive, at, c.ramp_from, f.command_delay_ms);
     match c.safe {

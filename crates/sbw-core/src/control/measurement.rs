@@ -52,6 +52,9 @@ pub enum Signal {
     /// non-finite, and only if a caller hands a non-finite command to
     /// `prepare_switch` or the internal state was corrupted).
     Command,
+    /// The motor rate ω_mot as a drive reports it (the controllers do not
+    /// read it; the CAN side's supervisor checks it).
+    OmegaMot,
 }
 
 impl Signal {
@@ -62,6 +65,7 @@ impl Signal {
             Signal::ThetaMot => "theta_mot",
             Signal::MTb => "m_tb",
             Signal::Command => "m_mot",
+            Signal::OmegaMot => "omega_mot",
         }
     }
 }

@@ -39,7 +39,7 @@
 //! ```no_run
 //! use std::time::Duration;
 //! use sbw_can::log::Channel;
-//! use sbw_can::logger::{Logger, LoggerConfig};
+//! use sbw_can::log::thread::{Logger, LoggerConfig};
 //! use sbw_can::CanFrame;
 //!
 //! const SIGNALS: [Channel; 1] = [Channel::new("/measurement", &["theta_mot", "m_tb"])];
@@ -61,9 +61,9 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
-use crate::candump::{CandumpWriter, Direction};
+use crate::log::candump::{CandumpWriter, Direction};
+use crate::log::ring::{self, Consumer, Producer};
 use crate::log::{Channel, Log, LogError, LogOptions};
-use crate::ring::{self, Consumer, Producer};
 use crate::CanFrame;
 
 /// The most values one signal record carries.

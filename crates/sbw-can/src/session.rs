@@ -32,8 +32,8 @@ use crate::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
 use crate::driver::{DriveError, Feedback, MotorDriver};
 use crate::e2e::{E2eError, E2eStatus};
 use crate::supervisor::{
-    ConfigError, Fault, FaultReason, Observation, SafeState, SensorCycle, Supervisor,
-    SupervisorConfig,
+    ConfigError, Observation, SafeState, SensorCycle, Supervisor, SupervisorConfig, Trip,
+    TripReason,
 };
 
 /// The most frames one period reads (a flooded bus cannot stall the loop;
@@ -79,7 +79,7 @@ pub struct TickReport {
     /// The supervisor's state after the period.
     pub state: SafeState,
     /// The latched fault.
-    pub fault: Option<Fault>,
+    pub fault: Option<Trip>,
     /// Frames read this period.
     pub frames: u32,
 }
@@ -170,7 +170,8 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
     /// # use sbw_can::bus::VirtualBus;
     /// # use sbw_can::clock::{Clock, SimClock};
     /// # use sbw_can::driver::{SensoWheel, SensoWheelConfig};
-    /// # use sbw_can::hil::{HilBus, PlantSim, PlantStart, Session, VirtualDrive, VirtualSensoWheel};
+    /// # use sbw_can::hil::{HilBus, PlantSim, PlantStart, VirtualDrive, VirtualSensoWheel};
+    /// # use sbw_can::session::Session;
     /// # use sbw_can::supervisor::{SafeState, SupervisorConfig};
     /// # use sbw_core::control::{Haptic, Kind, Limits};
     /// # use sbw_core::driver::Excitation;
@@ -256,7 +257,7 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
                 u = self.controller.step(&m);
                 measurement = Some((theta, m_tb));
                 if let Some(f) = self.controller.signals().fault {
-                    self.supervisor.trip(FaultReason::Controller(f), now);
+                    self.supervisor.trip(TripReason::Controller(f), now);
                 }
             }
         }
@@ -268,8 +269,8 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
                 Ok(()) => sent = Some(out.m_mot),
                 Err(e) => {
                     let reason = match e {
-                        DriveError::Bus(b) if b.is_fatal() => FaultReason::Bus(b),
-                        _ => FaultReason::SendFailed,
+                        DriveError::Bus(b) if b.is_fatal() => TripReason::Bus(b),
+                        _ => TripReason::SendFailed,
                     };
                     self.supervisor.trip(reason, now);
                 }

@@ -14,7 +14,7 @@
 //! type system rather than by a comment.
 //!
 //! ```
-//! let (mut tx, mut rx) = sbw_can::ring::channel::<u32>(4);
+//! let (mut tx, mut rx) = sbw_can::log::ring::channel::<u32>(4);
 //! for i in 0..6 {
 //!     tx.push(i); // the last two do not fit
 //! }

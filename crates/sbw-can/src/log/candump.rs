@@ -29,7 +29,7 @@
 //!
 //! ```
 //! use std::time::Duration;
-//! use sbw_can::candump::{format_line, parse_line, Direction};
+//! use sbw_can::log::candump::{format_line, parse_line, Direction};
 //! use sbw_can::CanFrame;
 //!
 //! let f = CanFrame::standard(0x211, &[0, 0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77]).unwrap();
@@ -39,7 +39,7 @@
 //! let e = parse_line(&line).unwrap().unwrap();
 //! assert_eq!((e.time, e.iface.as_str(), e.frame()), (t, "can0", Some(&f)));
 //!
-//! let err = sbw_can::candump::parse_str("(1.0) can0 123##1AB\n").unwrap_err();
+//! let err = sbw_can::log::candump::parse_str("(1.0) can0 123##1AB\n").unwrap_err();
 //! assert_eq!(err.to_string(), "line 1: CAN FD frame (`##`) not supported: classic CAN only");
 //! # let _ = Direction::Rx;
 //! ```
