@@ -53,6 +53,7 @@ if ! rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
 fi
 if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
   cargo build -p sbw-core --no-default-features --target "$target"
+  cargo build -p sbw-can --no-default-features --target "$target"
 else
   echo "WARNING: target $target could not be installed; proving no_std on the host instead" >&2
   cargo build -p sbw-core --no-default-features
