@@ -20,12 +20,14 @@
 use std::time::Duration;
 
 use libfuzzer_sys::fuzz_target;
-use sbw_can::log::candump::{format_line, parse_line, CandumpReader, Entry, ErrorKind, Payload, CAN_ERR_FLAG};
 use sbw_can::codec::odrive;
 use sbw_can::codec::sensowheel;
 use sbw_can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
 use sbw_can::e2e::E2eStatus;
 use sbw_can::embedded_can::Id;
+use sbw_can::log::candump::{
+    format_line, parse_line, CandumpReader, Entry, ErrorKind, Payload, CAN_ERR_FLAG,
+};
 use sbw_can::CanFrame;
 
 fn check_frame(f: &CanFrame) {

@@ -8,23 +8,24 @@
 //! | [`frame`] | [`CanFrame`], a `Copy` classic CAN frame implementing [`embedded_can::Frame`] | no |
 //! | [`codec`] | SENSO-Wheel, ODrive CANSimple and torque-sensor frames ⇄ SI values | no |
 //! | [`e2e`] | AUTOSAR E2E Profile 11: CRC-8 SAE J1850, alive counter, receiver classification | no |
+//! | [`status`] | what the drive and the bus report: power state, drive fault, feedback sample, bus fault kind | no |
+//! | [`supervisor`] | timeouts, E2E, plausibility, drive errors → latched trip, torque ramp, disable | no |
 //! | `bus` | the `CanBus` trait, SocketCAN, a deterministic virtual bus with faults | yes |
 //! | `clock` | monotonic and simulated time for the bus and the runtime | yes |
-//! | `log` | MCAP and CSV signal logs | yes |
-//! | `ring` | the preallocated SPSC ring buffer between the loop and the logger | yes |
-//! | `logger` | the logging thread: raw frames and signals into MCAP and candump | yes |
-//! | `candump` | `candump -L` text logs: writer and line-numbered parser | yes |
-//! | `runtime` | the 1 kHz absolute-deadline loop, jitter histogram, real-time setup | yes |
 //! | `driver` | the `MotorDriver` trait; SENSO-Wheel and ODrive drivers (bring-up, enable, torque, feedback, status) | yes |
-//! | `supervisor` | timeouts, E2E, plausibility, drive errors → latched fault, torque ramp, disable | yes |
-//! | `hil` | virtual SENSO-Wheel / ODrive / torque-sensor nodes simulating the rig; the host's per-period `Session` | yes |
+//! | `session` | one period of controller + driver + torque sensor + supervisor against a bus (`sbw run`'s loop body) | yes |
+//! | `runtime` | the 1 kHz absolute-deadline loop, jitter histogram, real-time setup | yes |
+//! | `log` | MCAP and CSV signal logs, the SPSC ring and logging thread, `candump -L` logs, reading and recovery | yes |
+//! | `hil` | virtual SENSO-Wheel / ODrive / torque-sensor nodes simulating the rig | yes |
 //!
-//! The codecs and E2E allocate nothing and build without std
-//! (`--no-default-features`, e.g. for `thumbv7em-none-eabihf`), so the same
-//! code runs in a sensor's or a drive's firmware and on the Linux host.
-//! Features: `std` (default) adds the transport, clock and logging;
-//! `socketcan` (default, Linux) the SocketCAN bus; `vcan_tests` the tests
-//! that need a `vcan0` interface (`scripts/vcan.sh`).
+//! The codecs, E2E, the status types and the supervisor allocate nothing
+//! and build without std (`--no-default-features`, e.g. for
+//! `thumbv7em-none-eabihf`), so the same code runs in a sensor's or a
+//! drive's firmware, in the controller's firmware (`examples/firmware`)
+//! and on the Linux host. Features: `std` (default) adds the transport,
+//! clock, drivers, session, runtime and logging; `socketcan` (default,
+//! Linux) the SocketCAN bus; `vcan_tests` the tests that need a `vcan0`
+//! interface (`scripts/vcan.sh`).
 //!
 //! [`embedded_can`] is re-exported, as socketcan-rs does, so users name the
 //! same `Frame`, `Id` and `StandardId` this crate implements.

@@ -78,7 +78,7 @@ pub struct TickReport {
     pub sensor: E2eStatus,
     /// The supervisor's state after the period.
     pub state: SafeState,
-    /// The latched fault.
+    /// The latched trip.
     pub fault: Option<Trip>,
     /// Frames read this period.
     pub frames: u32,
@@ -318,7 +318,7 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
         &self.bus
     }
 
-    /// The bus (e.g. a [`HilBus`](super::HilBus)'s rig, to inject faults).
+    /// The bus (e.g. a [`HilBus`](crate::hil::HilBus)'s rig, to inject faults).
     pub fn bus_mut(&mut self) -> &mut B {
         &mut self.bus
     }

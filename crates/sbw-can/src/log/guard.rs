@@ -4,12 +4,12 @@
 //! decompression buffer of the size its length prefix *declares* before it
 //! checks that the bytes are there, so a corrupted length — a 4 GB
 //! metadata string in a 9 kB file — is an out-of-memory abort rather than
-//! an error (found by `fuzz/log_reader`, kept in
-//! `tests/fuzz_regressions.rs`). This module walks the records itself and
-//! checks every length prefix against the bytes left in its record (every
-//! string, string map, byte field and nested record), top level and inside
-//! chunks, and decompresses a chunk only up to its declared uncompressed
-//! size, itself capped at [`MAX_CHUNK_BYTES`]. A record that passes can be
+//! an error (`tests/fuzz_regressions.rs` holds such files). This module
+//! walks the records itself and checks every length prefix against the
+//! bytes left in its record (every string, string map, byte field and
+//! nested record), top level and inside chunks, and decompresses a chunk
+//! only up to its declared uncompressed size, itself capped at
+//! [`MAX_CHUNK_BYTES`]. A record that passes can be
 //! handed to `mcap::parse_record` and the crate's readers: they then
 //! allocate no more than the file holds (or a chunk decompresses to).
 //!
@@ -445,8 +445,8 @@ pub fn walk_records<'a>(
         pos += RECORD_HEADER + len as usize;
         // The file's records end at its Footer. Inside a chunk a Footer is
         // just a (misplaced) record: the `mcap` crate reads on past it, so
-        // the walk must check what follows too (a fuzz finding: a chunk
-        // with a Footer and then a record claiming 8·10¹⁸ bytes).
+        // the walk must check what follows too (e.g. a chunk with a Footer
+        // and then a record claiming 8·10¹⁸ bytes).
         if opcode == op::FOOTER && chunk.is_none() {
             break;
         }
