@@ -109,7 +109,7 @@ pub extern "C" fn _start() -> ! {
     let mut now = Duration::ZERO;
     let mut seq = 0u32;
     loop {
-        now += TS;
+        now = now.saturating_add(TS);
         seq = seq.wrapping_add(1);
         // The drive's feedback (θ_mot [rad], ω_mot [rad/s]) and status.
         let feedback = Feedback {
