@@ -6,7 +6,7 @@
 //! * **Deterministic.** No threads, no wall clock: time is the injected
 //!   [`SimClock`]. A frame is delivered when the clock reaches its due time
 //!   (send time + injected delay); frames due at the same time arrive in
-//!   send order. Random faults draw from a per-node SplitMix64 seeded from
+//!   send order. Random faults draw from a per-node [`SplitMix64`] seeded from
 //!   the bus seed and the node's index, and every frame subject to faults
 //!   draws the same five numbers whatever the settings, so the same seed
 //!   and the same sequence of calls give the same result, and changing one
@@ -55,6 +55,7 @@ use std::time::Duration;
 use super::{BusError, CanBus, Filter};
 use crate::clock::{Clock, SimClock};
 use crate::CanFrame;
+use sbw_core::rng::SplitMix64;
 
 /// Frames a node can have queued before new ones are dropped (and the
 /// node's next receive reports [`BusError::Overrun`]), like a socket's
@@ -118,26 +119,6 @@ pub struct NodeStats {
 /// A node's index on its bus (to address it in fault injection).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct NodeIndex(pub usize);
-
-/// SplitMix64 (Steele, Lea, Flood 2014): tiny, fast, and a fixed algorithm,
-/// so fault sequences never change with a dependency's version.
-#[derive(Clone, Copy, Debug)]
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1) with 53 random bits.
-    fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
 
 #[derive(Clone, Copy, Debug)]
 struct Pending {
@@ -217,8 +198,8 @@ impl VirtualBus {
         let index = s.nodes.len();
         // Distinct, well-mixed streams per node: the golden-ratio increment
         // times the index, passed once through the generator.
-        let mut mix = SplitMix64(s.seed ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
-        let rng = SplitMix64(mix.next_u64());
+        let mut mix = SplitMix64::new(s.seed ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+        let rng = SplitMix64::new(mix.next_u64());
         s.nodes.push(Node {
             name: name.to_owned(),
             filters: vec![Filter::ACCEPT_ALL],
@@ -362,7 +343,7 @@ impl CanBus for VirtualNode {
             // Always the same five draws, whatever is enabled (see the
             // module docs on determinism).
             let r = &mut sender.rng;
-            let (u_drop, u_corrupt, u_dup) = (r.next_f64(), r.next_f64(), r.next_f64());
+            let (u_drop, u_corrupt, u_dup) = (r.uniform(), r.uniform(), r.uniform());
             let (r_byte, r_mask) = (r.next_u64(), r.next_u64());
             let f = sender.faults;
 
@@ -473,10 +454,10 @@ mod tests {
     #[test]
     fn splitmix64_reference_values() {
         // First outputs for seed 0 (reference implementation by Vigna).
-        let mut r = SplitMix64(0);
+        let mut r = SplitMix64::new(0);
         assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
         assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
-        let x = SplitMix64(1).next_f64();
+        let x = SplitMix64::new(1).uniform();
         assert!((0.0..1.0).contains(&x));
     }
 }
