@@ -40,9 +40,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkGroup, Criterion};
 use sbw::analysis::bandwidth::{controller_bandwidth, Controller as BwController};
-use sbw::analysis::calibrate;
 use sbw::analysis::loops::{self, Loop, LoopSpec};
 use sbw::analysis::margins::{self, all_loop_margins};
+use sbw::analysis::reproduce;
 use sbw::analysis::sim::{self, ClosedLoop, Law, Options};
 use sbw::analysis::{Arm, Domain};
 use sbw::core::control::{
@@ -514,7 +514,7 @@ fn analysis(c: &mut Criterion) {
                     }
                 }
             }
-            let targets = calibrate::targets(&p).unwrap();
+            let targets = reproduce::targets(&p).unwrap();
             black_box((loops, bws, targets))
         })
     });

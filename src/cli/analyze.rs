@@ -1,21 +1,22 @@
 //! `sbw analyze`: the margins/bandwidth table of every loop (arm none/rigid,
 //! continuous and discrete with 0 and 1 samples of delay), the reproduction
-//! table R1–R8, a JSON form (issue 4 §5 schema), a generated Markdown
-//! report, and the sweeps of Figs. 4b, 4c, 5, 6 as CSV.
+//! table R1–R8 (`sbw_analysis::reproduce`), a JSON form ([`Report`],
+//! written by serde_json), a generated Markdown report, and the sweeps of
+//! Figs. 4b, 4c, 5, 6 (`sbw_analysis::sweeps` on its default grids) as CSV.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use sbw::analysis::bandwidth::{controller_bandwidth, loop_bandwidth_hz, Controller};
-use sbw::analysis::calibrate::{self, Target};
-use sbw::analysis::closedloop::{contact_margins, haptic_loop};
-use sbw::analysis::loops::{Loop, LoopSpec};
-use sbw::analysis::margins::{all_loop_margins, loop_margins, LoopMargins};
+use sbw::analysis::bandwidth::{controller_bandwidth, Controller};
+use sbw::analysis::margins::{all_loop_margins, LoopMargins};
+use sbw::analysis::reproduce::{self, Target};
+use sbw::analysis::sweeps::{self, defaults, linspace, logspace};
 use sbw::analysis::{Arm, Domain};
 use sbw::core::control::Kind;
 use sbw::core::nalgebra::Complex;
 use sbw::core::params::Params;
+use serde::Serialize;
 
 use super::{load_params, Error};
 
@@ -72,9 +73,9 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), Error> {
     }
     let loops = all_loop_margins(&p)?;
     let bws = bandwidths(&p)?;
-    let targets = calibrate::targets(&p)?;
+    let targets = reproduce::targets(&p)?;
     if a.json {
-        println!("{}", json(&p, &loops, &bws, &targets));
+        println!("{}", json(&p, &loops, &bws, &targets)?);
     } else {
         print!("{}", text(&loops, &bws, &targets));
     }
@@ -212,112 +213,193 @@ fn rest_of_text(mut s: String, bws: &[Bw], targets: &[Target]) -> String {
     s
 }
 
-pub(super) fn num(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:?}")
-    } else {
-        "null".into()
-    }
+/// The parameter set in `--json`.
+#[derive(Serialize)]
+struct ParamsJson {
+    j_s: f64,
+    b_s: f64,
+    c_tb: f64,
+    k_tb: f64,
+    j_mot: f64,
+    b_mot: f64,
+    j_arm: f64,
+    c_arm: f64,
+    k_arm: f64,
 }
 
-pub(super) fn num_opt(x: Option<f64>) -> String {
-    x.map_or_else(|| "null".into(), num)
+#[derive(Serialize)]
+struct ReferenceJson<'a> {
+    num: &'a [f64],
+    den: &'a [f64],
+    omega_f: f64,
+    d_f: f64,
 }
 
-pub(super) fn jstr(s: &str) -> String {
-    let mut o = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            '\n' => o.push_str("\\n"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(o, "\\u{:04x}", c as u32);
-            }
-            c => o.push(c),
+#[derive(Serialize)]
+struct TorqueGainsJson {
+    kp: f64,
+    ki: f64,
+}
+
+#[derive(Serialize)]
+struct PositionGainsJson {
+    kp: f64,
+    kd: f64,
+    ki: f64,
+    kd2: f64,
+}
+
+#[derive(Serialize)]
+struct GainsJson {
+    torque: TorqueGainsJson,
+    position: PositionGainsJson,
+}
+
+#[derive(Serialize)]
+struct CrossingJson {
+    hz: f64,
+    pm_deg: f64,
+}
+
+/// One loop of `--json` (also the loops of `sbw tune --json`).
+#[derive(Serialize)]
+pub(super) struct LoopJson {
+    name: &'static str,
+    arm: &'static str,
+    domain: &'static str,
+    delay_samples: u32,
+    pm_deg: Option<f64>,
+    gm_upper_db: Option<f64>,
+    gm_lower_db: Option<f64>,
+    crossover_hz: Option<f64>,
+    stable: bool,
+    crossings: Vec<CrossingJson>,
+}
+
+impl From<&LoopMargins> for LoopJson {
+    fn from(m: &LoopMargins) -> Self {
+        LoopJson {
+            name: m.name,
+            arm: m.arm.name(),
+            domain: m.domain.name(),
+            delay_samples: m.delay_samples,
+            pm_deg: m.pm_deg,
+            gm_upper_db: m.gm_upper_db,
+            gm_lower_db: m.gm_lower_db,
+            crossover_hz: m.crossover_hz,
+            stable: m.stable,
+            crossings: m
+                .crossings
+                .iter()
+                .map(|c| CrossingJson {
+                    hz: c.hz,
+                    pm_deg: c.pm_deg,
+                })
+                .collect(),
         }
     }
-    o.push('"');
-    o
 }
 
-pub(super) fn list(v: &[f64]) -> String {
-    let parts: Vec<String> = v.iter().map(|x| num(*x)).collect();
-    format!("[{}]", parts.join(", "))
+#[derive(Serialize)]
+struct BandwidthJson {
+    controller: &'static str,
+    arm: &'static str,
+    value: Option<f64>,
 }
 
-pub(crate) fn json(p: &Params, loops: &[LoopMargins], bws: &[Bw], targets: &[Target]) -> String {
+#[derive(Serialize)]
+struct TargetJson<'a> {
+    id: &'a str,
+    paper: &'a str,
+    reproduced: &'a str,
+    met: bool,
+}
+
+/// The `--json` document: parameters, every loop's margins, the continuous
+/// controller bandwidths and the reproduction targets. serde_json writes
+/// a non-finite number as `null`.
+#[derive(Serialize)]
+pub(crate) struct Report<'a> {
+    params: ParamsJson,
+    reference: ReferenceJson<'a>,
+    ts: f64,
+    gains: GainsJson,
+    loops: Vec<LoopJson>,
+    bandwidth_hz: Vec<BandwidthJson>,
+    targets: Vec<TargetJson<'a>>,
+}
+
+/// The [`Report`] of `p`.
+pub(crate) fn report<'a>(
+    p: &'a Params,
+    loops: &[LoopMargins],
+    bws: &[Bw],
+    targets: &'a [Target],
+) -> Report<'a> {
     let (pl, ar, r, g) = (&p.plant, &p.arm, &p.reference, &p.gains);
-    let mut s = String::from("{\n");
-    let _ = writeln!(
-        s,
-        "  \"params\": {{\"j_s\": {}, \"b_s\": {}, \"c_tb\": {}, \"k_tb\": {}, \"j_mot\": {}, \"b_mot\": {}, \"j_arm\": {}, \"c_arm\": {}, \"k_arm\": {}}},",
-        num(pl.j_s), num(pl.b_s), num(pl.c_tb), num(pl.k_tb), num(pl.j_mot), num(pl.b_mot),
-        num(ar.j_arm), num(ar.c_arm), num(ar.k_arm)
-    );
-    let _ = writeln!(
-        s,
-        "  \"reference\": {{\"num\": {}, \"den\": {}, \"omega_f\": {}, \"d_f\": {}}},",
-        list(&r.num),
-        list(&r.den),
-        num(r.omega_f),
-        num(r.d_f)
-    );
-    let _ = writeln!(s, "  \"ts\": {},", num(p.ts));
-    let _ = writeln!(
-        s,
-        "  \"gains\": {{\"torque\": {{\"kp\": {}, \"ki\": {}}}, \"position\": {{\"kp\": {}, \"kd\": {}, \"ki\": {}, \"kd2\": {}}}}},",
-        num(g.torque.kp), num(g.torque.ki), num(g.position.kp), num(g.position.kd),
-        num(g.position.ki), num(g.position.kd2)
-    );
-    let rows: Vec<String> = loops
-        .iter()
-        .map(|m| format!("    {}", loop_json(m)))
-        .collect();
-    let _ = writeln!(s, "  \"loops\": [\n{}\n  ],", rows.join(",\n"));
-    let rows: Vec<String> = bws
-        .iter()
-        .filter(|b| b.2 == Domain::Continuous)
-        .map(|b| {
-            format!(
-                "    {{\"controller\": {}, \"arm\": {}, \"value\": {}}}",
-                jstr(b.0.name()),
-                jstr(b.1.name()),
-                num_opt(b.4)
-            )
-        })
-        .collect();
-    let _ = writeln!(s, "  \"bandwidth_hz\": [\n{}\n  ],", rows.join(",\n"));
-    let rows: Vec<String> = targets
-        .iter()
-        .map(|t| {
-            format!(
-                "    {{\"id\": {}, \"paper\": {}, \"reproduced\": {}, \"met\": {}}}",
-                jstr(t.id),
-                jstr(&t.paper),
-                jstr(&t.reproduced),
-                t.met
-            )
-        })
-        .collect();
-    let _ = writeln!(s, "  \"targets\": [\n{}\n  ]", rows.join(",\n"));
-    s.push('}');
-    s
+    Report {
+        params: ParamsJson {
+            j_s: pl.j_s,
+            b_s: pl.b_s,
+            c_tb: pl.c_tb,
+            k_tb: pl.k_tb,
+            j_mot: pl.j_mot,
+            b_mot: pl.b_mot,
+            j_arm: ar.j_arm,
+            c_arm: ar.c_arm,
+            k_arm: ar.k_arm,
+        },
+        reference: ReferenceJson {
+            num: &r.num,
+            den: &r.den,
+            omega_f: r.omega_f,
+            d_f: r.d_f,
+        },
+        ts: p.ts,
+        gains: GainsJson {
+            torque: TorqueGainsJson {
+                kp: g.torque.kp,
+                ki: g.torque.ki,
+            },
+            position: PositionGainsJson {
+                kp: g.position.kp,
+                kd: g.position.kd,
+                ki: g.position.ki,
+                kd2: g.position.kd2,
+            },
+        },
+        loops: loops.iter().map(LoopJson::from).collect(),
+        bandwidth_hz: bws
+            .iter()
+            .filter(|b| b.2 == Domain::Continuous)
+            .map(|b| BandwidthJson {
+                controller: b.0.name(),
+                arm: b.1.name(),
+                value: b.4,
+            })
+            .collect(),
+        targets: targets
+            .iter()
+            .map(|t| TargetJson {
+                id: t.id,
+                paper: &t.paper,
+                reproduced: &t.reproduced,
+                met: t.met,
+            })
+            .collect(),
+    }
 }
 
-/// One loop as the issue 4 §5 schema's `loops` entry.
-pub(super) fn loop_json(m: &LoopMargins) -> String {
-    let cr: Vec<String> = m
-        .crossings
-        .iter()
-        .map(|c| format!("{{\"hz\": {}, \"pm_deg\": {}}}", num(c.hz), num(c.pm_deg)))
-        .collect();
-    format!(
-        "{{\"name\": {}, \"arm\": {}, \"domain\": {}, \"delay_samples\": {}, \"pm_deg\": {}, \"gm_upper_db\": {}, \"gm_lower_db\": {}, \"crossover_hz\": {}, \"stable\": {}, \"crossings\": [{}]}}",
-        jstr(m.name), jstr(m.arm.name()), jstr(m.domain.name()), m.delay_samples,
-        num_opt(m.pm_deg), num_opt(m.gm_upper_db), num_opt(m.gm_lower_db),
-        num_opt(m.crossover_hz), m.stable, cr.join(", ")
-    )
+/// The `--json` text of [`report`].
+pub(crate) fn json(
+    p: &Params,
+    loops: &[LoopMargins],
+    bws: &[Bw],
+    targets: &[Target],
+) -> Result<String, Error> {
+    Ok(serde_json::to_string_pretty(&report(
+        p, loops, bws, targets,
+    ))?)
 }
 
 fn md_cell(s: &str) -> String {
@@ -443,32 +525,21 @@ fn csv_num(x: f64) -> String {
     }
 }
 
-fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-        .collect()
+/// A default grid of [`defaults`].
+fn grid((a, b, n): (f64, f64, usize)) -> Vec<f64> {
+    linspace(a, b, n)
 }
 
-/// The CSV of a sweep (columns in the first line).
+/// The CSV of a sweep on its default grid (columns in the first line).
 fn sweep(p: &Params, s: Sweep) -> Result<String, Error> {
     let mut o = String::new();
     match s {
         Sweep::Fig4b => {
             o.push_str("j_arm,torque_bw_hz,position_bw_hz\n");
-            for j in linspace(0.0, 0.15, 31) {
-                let mut q = *p;
-                q.arm.j_arm = j;
-                let b = |l| -> Result<f64, Error> {
-                    let spec = LoopSpec::new(l, Arm::Rigid, Domain::Continuous, 0);
-                    Ok(loop_bandwidth_hz(&q, &spec)?.unwrap_or(f64::NAN))
-                };
-                let _ = writeln!(
-                    o,
-                    "{},{},{}",
-                    csv_num(j),
-                    csv_num(b(Loop::InM)?),
-                    csv_num(b(Loop::InTheta)?)
-                );
+            let j_arm = grid(defaults::J_ARM);
+            let [t, q] = sweeps::fig4b(p, &j_arm)?;
+            for (i, j) in j_arm.iter().enumerate() {
+                let _ = writeln!(o, "{},{},{}", csv_num(*j), csv_num(t[i]), csv_num(q[i]));
             }
         }
         Sweep::Fig4c => {
@@ -479,14 +550,13 @@ fn sweep(p: &Params, s: Sweep) -> Result<String, Error> {
                 }
             }
             o.push('\n');
-            for c in linspace(0.0, 100.0, 21) {
-                let mut q = *p;
-                q.arm.c_arm = c;
-                let _ = write!(o, "{}", csv_num(c));
-                for k in Kind::ALL {
-                    for arm in Arm::ALL {
-                        let m = contact_margins(&q, k, arm)?;
-                        let _ = write!(o, ",{}", csv_num(m.pm_deg.unwrap_or(f64::INFINITY)));
+            let c_arm = grid(defaults::C_ARM);
+            let pm = sweeps::fig4c(p, &c_arm)?;
+            for (i, c) in c_arm.iter().enumerate() {
+                let _ = write!(o, "{}", csv_num(*c));
+                for per_arm in &pm {
+                    for v in per_arm {
+                        let _ = write!(o, ",{}", csv_num(v[i]));
                     }
                 }
                 o.push('\n');
@@ -494,54 +564,45 @@ fn sweep(p: &Params, s: Sweep) -> Result<String, Error> {
         }
         Sweep::Fig5 => {
             o.push_str("kp,kd,bw_none_hz,bw_rigid_hz,pm_none_deg,pm_rigid_deg\n");
-            for kp in linspace(10.0, 100.0, 10) {
-                for kd in linspace(0.5, 5.0, 10) {
-                    let mut q = *p;
-                    q.gains.position.kp = kp;
-                    q.gains.position.kd = kd;
-                    q.gains.position.ki = 0.0;
-                    q.gains.position.kd2 = 0.0;
-                    let _ = write!(o, "{},{}", csv_num(kp), csv_num(kd));
-                    let mut pms = Vec::new();
-                    for arm in Arm::ALL {
-                        let spec = LoopSpec::new(Loop::InTheta, arm, Domain::Continuous, 0);
-                        let _ = write!(
-                            o,
-                            ",{}",
-                            csv_num(loop_bandwidth_hz(&q, &spec)?.unwrap_or(f64::NAN))
-                        );
-                        pms.push(loop_margins(&q, &spec)?.pm_deg.unwrap_or(f64::INFINITY));
-                    }
-                    let _ = writeln!(o, ",{},{}", csv_num(pms[0]), csv_num(pms[1]));
+            let (kp, kd) = (grid(defaults::KP), grid(defaults::KD));
+            let f = sweeps::fig5(p, &kp, &kd)?;
+            for (i, a) in kp.iter().enumerate() {
+                for (j, b) in kd.iter().enumerate() {
+                    let k = i * kd.len() + j;
+                    let _ = writeln!(
+                        o,
+                        "{},{},{},{},{},{}",
+                        csv_num(*a),
+                        csv_num(*b),
+                        csv_num(f.bw_hz[0][k]),
+                        csv_num(f.bw_hz[1][k]),
+                        csv_num(f.pm_deg[0][k]),
+                        csv_num(f.pm_deg[1][k])
+                    );
                 }
             }
         }
         Sweep::Fig6 => {
             o.push_str("hz,controller,theta_per_m_tb_db,theta_per_m_tb_deg,omega_per_m_tb_db,omega_per_m_tb_deg,haptic_db,haptic_deg,g_ref_db,g_ref_deg,s_g_ref_db,s_g_ref_deg\n");
-            let hz: Vec<f64> = (0..121)
-                .map(|i| 10f64.powf(-1.0 + 3.0 * i as f64 / 120.0))
-                .collect();
-            let gref = sbw::analysis::blocks::g_ref(p, Domain::Continuous)?;
-            for k in Kind::ALL {
-                let hl = haptic_loop(p, k, Arm::Rigid, Domain::Continuous, 0)?;
-                for &f in &hz {
-                    let w = 2.0 * std::f64::consts::PI * f;
-                    let t = hl.tracking(w)?;
-                    let g = gref.freqresp_siso(w)?;
-                    let sg = g * Complex::new(0.0, w);
-                    let db = |c: Complex<f64>| 20.0 * c.norm().log10();
-                    let deg = |c: Complex<f64>| c.arg().to_degrees();
+            let (a, b, n) = defaults::HZ;
+            let hz = logspace(a, b, n);
+            let f = sweeps::fig6(p, Arm::Rigid, &hz)?;
+            let db = |c: Complex<f64>| 20.0 * c.norm().log10();
+            let deg = |c: Complex<f64>| c.arg().to_degrees();
+            for (k, [haptic, theta, omega]) in Kind::ALL.into_iter().zip(&f.tracking) {
+                for (i, h) in hz.iter().enumerate() {
+                    let (g, sg) = (f.g_ref[i], f.s_g_ref[i]);
                     let _ = writeln!(
                         o,
                         "{},{},{},{},{},{},{},{},{},{},{},{}",
-                        csv_num(f),
+                        csv_num(*h),
                         k.name(),
-                        csv_num(db(t.theta_per_m_tb)),
-                        csv_num(deg(t.theta_per_m_tb)),
-                        csv_num(db(t.omega_per_m_tb)),
-                        csv_num(deg(t.omega_per_m_tb)),
-                        csv_num(db(t.haptic)),
-                        csv_num(deg(t.haptic)),
+                        csv_num(db(theta[i])),
+                        csv_num(deg(theta[i])),
+                        csv_num(db(omega[i])),
+                        csv_num(deg(omega[i])),
+                        csv_num(db(haptic[i])),
+                        csv_num(deg(haptic[i])),
                         csv_num(db(g)),
                         csv_num(deg(g)),
                         csv_num(db(sg)),

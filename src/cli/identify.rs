@@ -16,20 +16,24 @@
 //! whose metadata say another test ran is refused. `--params`/`--preset`
 //! replace the log's parameters.
 //!
-//! `--retune` puts the identified `J_mot`, `b_mot` into the parameters and
-//! prints the margins/bandwidth table of `sbw analyze` for them
-//! ([`retune`] is where a gain design plugs in).
+//! `--retune` puts the identified `J_mot`, `b_mot` into the parameters,
+//! tunes both controllers to the paper's targets ([`retune`]) and prints
+//! the margins/bandwidth table of `sbw analyze` for them.
+//!
+//! `--json` prints one [`IdentifyJson`] object (serde_json), with the
+//! `sbw analyze --json` document of the retuned parameters under `retune`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use sbw::analysis::calibrate;
 use sbw::analysis::margins::all_loop_margins;
+use sbw::analysis::reproduce;
 use sbw::analysis::sysid::plan::{Identified, MotorModel, Plan, Signal, TestKind};
 use sbw::analysis::sysid::{SysIdError, WheelSide};
 use sbw::can::log::read::{self, LogData};
 use sbw::core::params::Params;
+use serde::Serialize;
 
 use super::{analyze, load_params, Error};
 
@@ -458,19 +462,20 @@ pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
     };
 
     if a.json {
-        let mut s = json(&plan, &id, u.len(), params.as_ref());
-        if let Some(p) = &retuned {
-            let loops = all_loop_margins(p)?;
-            let bws = analyze::bandwidths(p)?;
-            let targets = calibrate::targets(p)?;
-            s.pop(); // the closing brace
-            let _ = write!(
-                s,
-                ",\"retune\":{}}}",
-                analyze::json(p, &loops, &bws, &targets)
-            );
+        let analysed = match &retuned {
+            Some(p) => Some((
+                p,
+                all_loop_margins(p)?,
+                analyze::bandwidths(p)?,
+                reproduce::targets(p)?,
+            )),
+            None => None,
+        };
+        let mut out = IdentifyJson::new(&plan, &id, u.len(), params.as_ref());
+        if let Some((p, loops, bws, targets)) = &analysed {
+            out.retune = Some(analyze::report(p, loops, bws, targets));
         }
-        println!("{s}");
+        println!("{}", serde_json::to_string(&out)?);
     } else {
         for n in &notes {
             eprintln!("note: {n}");
@@ -492,7 +497,7 @@ pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
             );
             let loops = all_loop_margins(p)?;
             let bws = analyze::bandwidths(p)?;
-            let targets = calibrate::targets(p)?;
+            let targets = reproduce::targets(p)?;
             print!("{}", analyze::text(&loops, &bws, &targets));
         }
     }
@@ -590,52 +595,64 @@ fn text(plan: &Plan, id: &Identified, log: &LogData, n: usize, p: Option<&Params
     s
 }
 
-fn num(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:e}")
-    } else {
-        "null".into()
-    }
+/// The `--json` document. serde_json writes a non-finite number as
+/// `null`.
+#[derive(Serialize)]
+pub struct IdentifyJson<'a> {
+    j_mot: f64,
+    b_mot: f64,
+    j_mot_ci: [f64; 2],
+    b_mot_ci: [f64; 2],
+    bins_used: usize,
+    j_mot_std_err: f64,
+    b_mot_std_err: f64,
+    test: String,
+    samples: usize,
+    fs: f64,
+    nperseg: usize,
+    coherence_min: f64,
+    f_min: f64,
+    f_max: f64,
+    rms_gain_db: f64,
+    rms_phase_deg: f64,
+    sigma2: f64,
+    dof: f64,
+    /// The parameters' `J_mot`, `b_mot` (when the log or the arguments
+    /// give parameters).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    params_j_mot: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    params_b_mot: Option<f64>,
+    /// `sbw analyze --json` of the retuned parameters (`--retune`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    retune: Option<analyze::Report<'a>>,
 }
 
-fn json(plan: &Plan, id: &Identified, n: usize, p: Option<&Params>) -> String {
-    let f = &id.fit;
-    let mut s = format!(
-        "{{\"j_mot\":{},\"b_mot\":{},\"j_mot_ci\":[{},{}],\"b_mot_ci\":[{},{}],\"bins_used\":{}",
-        num(id.j_mot.value),
-        num(id.b_mot.value),
-        num(id.j_mot.ci95[0]),
-        num(id.j_mot.ci95[1]),
-        num(id.b_mot.ci95[0]),
-        num(id.b_mot.ci95[1]),
-        f.bins_used
-    );
-    let _ = write!(
-        s,
-        ",\"j_mot_std_err\":{},\"b_mot_std_err\":{},\"test\":\"{}\",\"samples\":{n},\"fs\":{},\
-         \"nperseg\":{},\"coherence_min\":{},\"f_min\":{},\"f_max\":{},\"rms_gain_db\":{},\
-         \"rms_phase_deg\":{},\"sigma2\":{},\"dof\":{}",
-        num(id.j_mot.std_err),
-        num(id.b_mot.std_err),
-        plan.kind,
-        num(plan.welch.fs),
-        plan.welch.nperseg,
-        num(plan.options.coherence_min),
-        num(plan.options.f_min),
-        num(plan.options.f_max),
-        num(f.rms_log_gain * 20.0 / core::f64::consts::LN_10),
-        num(f.rms_phase.to_degrees()),
-        num(f.sigma2),
-        num(f.dof)
-    );
-    if let Some(p) = p {
-        let _ = write!(
-            s,
-            ",\"params_j_mot\":{},\"params_b_mot\":{}",
-            num(p.plant.j_mot),
-            num(p.plant.b_mot)
-        );
+impl IdentifyJson<'_> {
+    fn new(plan: &Plan, id: &Identified, n: usize, p: Option<&Params>) -> Self {
+        let f = &id.fit;
+        IdentifyJson {
+            j_mot: id.j_mot.value,
+            b_mot: id.b_mot.value,
+            j_mot_ci: id.j_mot.ci95,
+            b_mot_ci: id.b_mot.ci95,
+            bins_used: f.bins_used,
+            j_mot_std_err: id.j_mot.std_err,
+            b_mot_std_err: id.b_mot.std_err,
+            test: plan.kind.to_string(),
+            samples: n,
+            fs: plan.welch.fs,
+            nperseg: plan.welch.nperseg,
+            coherence_min: plan.options.coherence_min,
+            f_min: plan.options.f_min,
+            f_max: plan.options.f_max,
+            rms_gain_db: f.rms_log_gain * 20.0 / core::f64::consts::LN_10,
+            rms_phase_deg: f.rms_phase.to_degrees(),
+            sigma2: f.sigma2,
+            dof: f.dof,
+            params_j_mot: p.map(|p| p.plant.j_mot),
+            params_b_mot: p.map(|p| p.plant.b_mot),
+            retune: None,
+        }
     }
-    s.push('}');
-    s
 }

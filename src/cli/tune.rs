@@ -2,8 +2,9 @@
 //! worst-case inner-loop phase margin and bandwidth over the arm grid
 //! (`sbw_analysis::tune`). Prints the gains and the verified margins
 //! table (the table of `sbw analyze`), or the infeasibility report with the
-//! closest reachable design; `--json` for a machine-readable form; `--out`
-//! writes the tuned parameter set as TOML (loadable by `--params`).
+//! closest reachable design; `--json` for a machine-readable form
+//! ([`TuneJson`], written by serde_json); `--out` writes the tuned
+//! parameter set as TOML (loadable by `--params`).
 //!
 //! Exit codes: 0 tuned, 2 infeasible (nothing written to `--out`), 1 any
 //! other error (bad request, unreadable parameters, …).
@@ -11,21 +12,24 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 use sbw::analysis::bandwidth::Controller;
 use sbw::analysis::tune::{self, BoundPolicy, Design, Kd2Rule, KiRule, Outcome, Report, Request};
-use sbw::analysis::Domain;
+use serde::{Serialize, Serializer};
 
-use super::analyze::{jstr, list, loop_json, loop_table, num, num_opt, opt, setting};
+use super::analyze::{loop_table, opt, setting, LoopJson};
 use super::{load_params, Error};
 
-/// The controller to tune.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ControllerArg {
-    /// Torque control (13): K_p,M, K_i,M.
-    Torque,
-    /// Position control (29): K_p,theta, K_d,theta (K_i, K_d2 by rule).
-    Position,
+/// `--controller`: the names [`Controller`] parses (`FromStr`), each with
+/// its help line.
+fn controller_parser() -> impl TypedValueParser<Value = Controller> {
+    PossibleValuesParser::new([
+        PossibleValue::new(Controller::Torque.name()).help("Torque control (13): K_p,M, K_i,M"),
+        PossibleValue::new(Controller::Position.name())
+            .help("Position control (29): K_p,theta, K_d,theta (K_i, K_d2 by rule)"),
+    ])
+    .try_map(|s| s.parse::<Controller>())
 }
 
 /// Continuous design or discrete implementation.
@@ -52,8 +56,8 @@ pub enum BoundsArg {
 #[derive(Args, Debug)]
 pub struct TuneArgs {
     /// Controller to tune.
-    #[arg(long, value_enum)]
-    controller: ControllerArg,
+    #[arg(long, value_parser = controller_parser())]
+    controller: Controller,
     /// Worst-case inner-loop phase margin [deg] (default: the paper's, 35
     /// torque / 42 position).
     #[arg(long, value_name = "DEG")]
@@ -105,10 +109,7 @@ pub enum Status {
 }
 
 fn request(a: &TuneArgs) -> Result<Request, Error> {
-    let c = match a.controller {
-        ControllerArg::Torque => Controller::Torque,
-        ControllerArg::Position => Controller::Position,
-    };
+    let c = a.controller;
     let paper = Request::paper(c);
     let mut r = Request::new(
         c,
@@ -145,7 +146,10 @@ pub fn run(a: &TuneArgs) -> Result<Status, Error> {
     let req = request(a)?;
     let outcome = tune::tune(&p, &req)?;
     if a.json {
-        println!("{}", json(&req, &outcome));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&TuneJson::new(&req, &outcome))?
+        );
     } else {
         print!("{}", text(&req, &outcome));
     }
@@ -281,92 +285,148 @@ fn text(req: &Request, o: &Outcome) -> String {
     s
 }
 
-fn report_json(req: &Request, d: &Design) -> String {
-    let r: &Report = &d.report;
-    let g = tune::gains(&d.params, req.controller);
-    let gains: Vec<String> = gain_names(req.controller)
-        .iter()
-        .zip(&g)
-        .map(|(k, v)| format!("{}: {}", jstr(k), num(*v)))
-        .collect();
-    let cases: Vec<String> = r
-        .cases
-        .iter()
-        .map(|c| {
-            let contact: Vec<String> = c
-                .contact
-                .iter()
-                .map(|k| {
-                    format!(
-                        "{{\"c_arm\": {}, \"pm_deg\": {}, \"stable\": {}}}",
-                        num(k.c_arm),
-                        num_opt(k.pm_deg),
-                        k.stable
-                    )
-                })
-                .collect();
-            format!(
-                "{{\"j_arm\": {}, \"bandwidth_hz\": {}, \"inner\": {}, \"outer\": {}, \"contact\": [{}]}}",
-                num(c.j_arm),
-                num_opt(c.bandwidth_hz),
-                loop_json(&c.inner),
-                loop_json(&c.outer),
-                contact.join(", ")
-            )
-        })
-        .collect();
-    let bounds: Vec<String> = r
-        .bounds
-        .iter()
-        .map(|b| {
-            format!(
-                "{{\"equation\": {}, \"j_arm\": {}, \"parameter\": {}, \"value\": {}, \"limits\": {}, \"holds\": {}, \"enforced\": {}}}",
-                b.equation,
-                num(b.j_arm),
-                jstr(b.parameter),
-                num(b.value),
-                list(&b.limits),
-                b.holds,
-                b.enforced
-            )
-        })
-        .collect();
-    let (pm, bw) = (r.worst_pm(), r.worst_bandwidth());
-    format!(
-        "{{\"gains\": {{{}}}, \"worst_pm_deg\": {}, \"worst_pm_j_arm\": {}, \"worst_bandwidth_hz\": {}, \"worst_bandwidth_j_arm\": {}, \"worst_outer_pm_deg\": {}, \"worst_contact_pm_deg\": {}, \"all_stable\": {}, \"bounds_hold\": {}, \"cases\": [\n    {}\n  ], \"bounds\": [{}]}}",
-        gains.join(", "),
-        num_opt(pm.map(|x| x.0)),
-        num_opt(pm.map(|x| x.1)),
-        num_opt(bw.map(|x| x.0)),
-        num_opt(bw.map(|x| x.1)),
-        num_opt(r.worst_outer_pm().map(|x| x.0)),
-        num_opt(r.worst_contact_pm().map(|x| x.0)),
-        r.all_stable(),
-        r.bounds_hold(),
-        cases.join(",\n    "),
-        bounds.join(", ")
-    )
+/// The gains of a design as a JSON object, in [`gain_names`] order.
+struct GainsJson(Vec<(&'static str, f64)>);
+
+impl Serialize for GainsJson {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map(self.0.iter().copied())
+    }
 }
 
-fn json(req: &Request, o: &Outcome) -> String {
-    let (status, reason, design) = match o {
-        Outcome::Tuned(d) => ("tuned", None, Some(&**d)),
-        Outcome::Infeasible { closest, reason } => {
-            ("infeasible", Some(reason.as_str()), closest.as_deref())
+#[derive(Serialize)]
+struct ContactJson {
+    c_arm: f64,
+    pm_deg: Option<f64>,
+    stable: bool,
+}
+
+#[derive(Serialize)]
+struct CaseJson {
+    j_arm: f64,
+    bandwidth_hz: Option<f64>,
+    inner: LoopJson,
+    outer: LoopJson,
+    contact: Vec<ContactJson>,
+}
+
+#[derive(Serialize)]
+struct BoundJson<'a> {
+    equation: u8,
+    j_arm: f64,
+    parameter: &'static str,
+    value: f64,
+    limits: &'a [f64],
+    holds: bool,
+    enforced: bool,
+}
+
+/// A verified design in `--json`.
+#[derive(Serialize)]
+struct DesignJson<'a> {
+    gains: GainsJson,
+    worst_pm_deg: Option<f64>,
+    worst_pm_j_arm: Option<f64>,
+    worst_bandwidth_hz: Option<f64>,
+    worst_bandwidth_j_arm: Option<f64>,
+    worst_outer_pm_deg: Option<f64>,
+    worst_contact_pm_deg: Option<f64>,
+    all_stable: bool,
+    bounds_hold: bool,
+    cases: Vec<CaseJson>,
+    bounds: Vec<BoundJson<'a>>,
+}
+
+impl<'a> DesignJson<'a> {
+    fn new(req: &Request, d: &'a Design) -> Self {
+        let r: &Report = &d.report;
+        let g = tune::gains(&d.params, req.controller);
+        let (pm, bw) = (r.worst_pm(), r.worst_bandwidth());
+        DesignJson {
+            gains: GainsJson(gain_names(req.controller).iter().copied().zip(g).collect()),
+            worst_pm_deg: pm.map(|x| x.0),
+            worst_pm_j_arm: pm.map(|x| x.1),
+            worst_bandwidth_hz: bw.map(|x| x.0),
+            worst_bandwidth_j_arm: bw.map(|x| x.1),
+            worst_outer_pm_deg: r.worst_outer_pm().map(|x| x.0),
+            worst_contact_pm_deg: r.worst_contact_pm().map(|x| x.0),
+            all_stable: r.all_stable(),
+            bounds_hold: r.bounds_hold(),
+            cases: r
+                .cases
+                .iter()
+                .map(|c| CaseJson {
+                    j_arm: c.j_arm,
+                    bandwidth_hz: c.bandwidth_hz,
+                    inner: LoopJson::from(&c.inner),
+                    outer: LoopJson::from(&c.outer),
+                    contact: c
+                        .contact
+                        .iter()
+                        .map(|k| ContactJson {
+                            c_arm: k.c_arm,
+                            pm_deg: k.pm_deg,
+                            stable: k.stable,
+                        })
+                        .collect(),
+                })
+                .collect(),
+            bounds: r
+                .bounds
+                .iter()
+                .map(|b| BoundJson {
+                    equation: b.equation,
+                    j_arm: b.j_arm,
+                    parameter: b.parameter,
+                    value: b.value,
+                    limits: &b.limits,
+                    holds: b.holds,
+                    enforced: b.enforced,
+                })
+                .collect(),
         }
-    };
-    format!(
-        "{{\n  \"status\": {},\n  \"reason\": {},\n  \"controller\": {},\n  \"domain\": {},\n  \"delay_samples\": {},\n  \"request\": {{\"pm_deg\": {}, \"bandwidth_hz\": {}}},\n  \"design\": {}\n}}",
-        jstr(status),
-        reason.map_or_else(|| "null".into(), jstr),
-        jstr(req.controller.name()),
-        jstr(match req.domain {
-            Domain::Continuous => "continuous",
-            Domain::Discrete => "discrete",
-        }),
-        req.delay_samples,
-        num(req.pm_deg),
-        num(req.bandwidth_hz),
-        design.map_or_else(|| "null".into(), |d| report_json(req, d))
-    )
+    }
+}
+
+#[derive(Serialize)]
+struct RequestJson {
+    pm_deg: f64,
+    bandwidth_hz: f64,
+}
+
+/// The `--json` document: the status, the request and the design (the
+/// tuned one, or the closest reachable one when infeasible; `null` when
+/// there is none). serde_json writes a non-finite number as `null`.
+#[derive(Serialize)]
+pub struct TuneJson<'a> {
+    status: &'static str,
+    reason: Option<&'a str>,
+    controller: &'static str,
+    domain: &'static str,
+    delay_samples: u32,
+    request: RequestJson,
+    design: Option<DesignJson<'a>>,
+}
+
+impl<'a> TuneJson<'a> {
+    fn new(req: &Request, o: &'a Outcome) -> Self {
+        let (status, reason, design) = match o {
+            Outcome::Tuned(d) => ("tuned", None, Some(&**d)),
+            Outcome::Infeasible { closest, reason } => {
+                ("infeasible", Some(reason.as_str()), closest.as_deref())
+            }
+        };
+        TuneJson {
+            status,
+            reason,
+            controller: req.controller.name(),
+            domain: req.domain.name(),
+            delay_samples: req.delay_samples,
+            request: RequestJson {
+                pm_deg: req.pm_deg,
+                bandwidth_hz: req.bandwidth_hz,
+            },
+            design: design.map(|d| DesignJson::new(req, d)),
+        }
+    }
 }

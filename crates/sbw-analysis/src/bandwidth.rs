@@ -86,6 +86,29 @@ impl Controller {
     }
 }
 
+/// An unknown controller name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownController;
+
+impl core::fmt::Display for UnknownController {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("unknown controller (expected torque or position)")
+    }
+}
+
+impl std::error::Error for UnknownController {}
+
+impl core::str::FromStr for Controller {
+    type Err = UnknownController;
+    /// Accepts the [`Controller::name`]s, `torque` and `position`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        [Controller::Torque, Controller::Position]
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or(UnknownController)
+    }
+}
+
 /// One controller bandwidth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bandwidth {
@@ -133,6 +156,15 @@ pub fn controller_bandwidths(p: &Params) -> Result<Vec<Bandwidth>, AnalysisError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn controller_names_parse_back() {
+        for c in [Controller::Torque, Controller::Position] {
+            assert_eq!(c.name().parse::<Controller>(), Ok(c));
+        }
+        let e = "speed".parse::<Controller>().unwrap_err().to_string();
+        assert!(e.contains("torque") && e.contains("position"), "{e}");
+    }
 
     #[test]
     fn first_order_lag_has_its_corner() {

@@ -5,7 +5,8 @@
 //! SPEC §5) built as state-space interconnections, margins, bandwidth,
 //! tracking functions, contact stability and the paper's stability bounds;
 //! system identification (paper §II.C–D); the batch simulation runner and
-//! its metrics; the gain tuner and the calibration search. All `f64`.
+//! its metrics; the figure sweeps; the gain tuner, the reproduction
+//! targets and the calibration search. All `f64`.
 //!
 //! | module | concept |
 //! |---|---|
@@ -20,7 +21,9 @@
 //! | [`limits`] | the initial/final-value results (18), (19), (33), (34) |
 //! | [`roots`] | bracketing root finders (Brent, bisection) |
 //! | [`tune`] | the gain search against stated loop targets |
-//! | [`calibrate`] | the reproduction targets of the paper and the calibration search |
+//! | [`reproduce`] | the reproduction targets R1–R8 of the paper, a table of claims and their judgements |
+//! | [`calibrate`] | the calibration search of the parameters to those targets |
+//! | [`sweeps`] | the data of the paper's Figs. 4b, 4c, 5 and 6 on their default grids |
 //! | [`sysid`] | Welch spectra, H1 with coherence gate, the weighted fit of `J_mot`, `b_mot` |
 //! | [`sim`] | the batch runner over [`sbw_core::sim::ClosedLoop`] and its metrics |
 //!
@@ -70,8 +73,10 @@ pub mod limits;
 pub mod loops;
 pub mod lti;
 pub mod margins;
+pub mod reproduce;
 pub mod roots;
 pub mod sim;
+pub mod sweeps;
 pub mod sysid;
 pub mod tune;
 

@@ -36,7 +36,6 @@ mod py_analysis;
 mod py_sysid;
 pub mod simulate;
 pub mod sosfilt;
-pub mod sweeps;
 pub mod sysid;
 
 use error::{one_of, ArgError};

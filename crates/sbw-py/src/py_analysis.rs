@@ -1,5 +1,6 @@
-//! The `#[pyfunction]`s of the linear analysis ([`crate::analysis`]) and
-//! the figure sweeps ([`crate::sweeps`]). Their doc comments are the Python
+//! The `#[pyfunction]`s of the linear analysis ([`crate::analysis`]), the
+//! figure sweeps ([`sbw_analysis::sweeps`]) and the reproduction targets
+//! ([`sbw_analysis::reproduce`]). Their doc comments are the Python
 //! docstrings; `python/sbw/_sbw.pyi` carries the same text.
 
 use std::borrow::Cow;
@@ -10,6 +11,7 @@ use pyo3::types::{PyDict, PyList};
 
 use sbw_analysis::closedloop::haptic_loop;
 use sbw_analysis::margins::Margins;
+use sbw_analysis::sweeps;
 use sbw_analysis::{bandwidth, Arm, Domain, Lti};
 use sbw_core::control::Kind;
 
@@ -17,7 +19,6 @@ use crate::analysis::{self as an, analysis_error, Setting};
 use crate::arrays;
 use crate::error::ArgError;
 use crate::params;
-use crate::sweeps;
 use crate::ArrayIn;
 
 /// `(A, B, C, D, dt)`.
@@ -654,10 +655,7 @@ pub fn fig6<'py>(
     let hz = match hz {
         None => {
             let (a, b, n) = sweeps::defaults::HZ;
-            sweeps::linspace(a.log10(), b.log10(), n)
-                .into_iter()
-                .map(|e| 10f64.powf(e))
-                .collect()
+            sweeps::logspace(a, b, n)
         }
         Some(v) => grid("hz", Some(v), (0.0, 0.0, 0))?,
     };
@@ -698,7 +696,7 @@ pub fn fig6<'py>(
 pub fn targets<'py>(py: Python<'py>, params: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyList>> {
     let p = params::parse(params)?;
     let rows = py
-        .detach(move || sbw_analysis::calibrate::targets(&p))
+        .detach(move || sbw_analysis::reproduce::targets(&p))
         .map_err(analysis_error)?;
     let out = PyList::empty(py);
     for t in rows {

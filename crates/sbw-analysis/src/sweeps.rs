@@ -1,16 +1,28 @@
-//! The data of the paper's Figs. 4b, 4c, 5 and 6, computed with the same
-//! `sbw_analysis` calls as `sbw analyze --sweep` (`src/cli/analyze.rs`)
-//! and on the same default grids, returned as arrays.
+//! The data of the paper's Figs. 4b, 4c, 5 and 6 as arrays, on any grid;
+//! [`defaults`] holds the figures' grids. `sbw analyze --sweep` writes
+//! these arrays on the default grids as CSV, and the Python functions
+//! `sbw.fig4b` … `sbw.fig6` return them.
+//!
+//! ```
+//! use sbw_analysis::sweeps::{defaults, fig4b, linspace};
+//! use sbw_core::params::Params;
+//!
+//! let (a, b, n) = defaults::J_ARM;
+//! let j_arm = linspace(a, b, n);
+//! let [torque, position] = fig4b(&Params::chugh2018(), &j_arm).unwrap();
+//! assert_eq!((torque.len(), position.len()), (31, 31));
+//! ```
 
 use nalgebra::Complex;
 
-use sbw_analysis::bandwidth::loop_bandwidth_hz;
-use sbw_analysis::closedloop::{contact_margins, haptic_loop};
-use sbw_analysis::loops::{Loop, LoopSpec};
-use sbw_analysis::margins::loop_margins;
-use sbw_analysis::{blocks, AnalysisError, Arm, Domain};
 use sbw_core::control::Kind;
 use sbw_core::params::Params;
+
+use crate::bandwidth::loop_bandwidth_hz;
+use crate::closedloop::{contact_margins, haptic_loop};
+use crate::loops::{Loop, LoopSpec};
+use crate::margins::loop_margins;
+use crate::{blocks, AnalysisError, Arm, Domain};
 
 /// `n` evenly spaced values from `a` to `b` (numpy's `linspace`).
 #[must_use]
@@ -24,7 +36,18 @@ pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     }
 }
 
-/// The CLI's grids.
+/// `n` values from `a` to `b` evenly spaced in `log10` (numpy's
+/// `logspace(log10(a), log10(b), n)`), `a, b > 0`.
+#[must_use]
+pub fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    linspace(a.log10(), b.log10(), n)
+        .into_iter()
+        .map(|e| 10f64.powf(e))
+        .collect()
+}
+
+/// The figures' grids, `(first, last, points)`: [`linspace`] for Figs. 4b,
+/// 4c and 5, [`logspace`] for Fig. 6.
 pub mod defaults {
     /// Fig. 4b: `J_arm` \[kg m²\] from 0 to 0.15 (SPEC §7 range), 31 points.
     pub const J_ARM: (f64, f64, usize) = (0.0, 0.15, 31);
@@ -165,12 +188,21 @@ mod tests {
     }
 
     #[test]
+    fn logspace_of_the_fig6_grid_is_exact_decades() {
+        let (a, b, n) = defaults::HZ;
+        let hz = logspace(a, b, n);
+        for (i, h) in hz.iter().enumerate() {
+            assert_eq!(*h, 10f64.powf(-1.0 + 3.0 * i as f64 / 120.0), "{i}");
+        }
+    }
+
+    #[test]
     fn fig4b_at_the_preset_arm_is_the_controller_bandwidth() {
         let p = Params::start();
         let [t, q] = fig4b(&p, &[p.arm.j_arm]).unwrap();
-        let bt = sbw_analysis::bandwidth::controller_bandwidth(
+        let bt = crate::bandwidth::controller_bandwidth(
             &p,
-            sbw_analysis::bandwidth::Controller::Torque,
+            crate::bandwidth::Controller::Torque,
             Arm::Rigid,
             Domain::Continuous,
             0,
