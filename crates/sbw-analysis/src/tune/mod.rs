@@ -17,19 +17,19 @@
 //!
 //! * `min_J PM_in(J) = φ*` (within [`PM_TOL_DEG`]) and
 //!   `min_J B(J) = B*` (within [`BW_RTOL`]), both measured by the
-//!   independent code ([`margins::loop_margins`],
-//!   [`bandwidth::loop_bandwidth_hz`]);
+//!   independent code ([`margins::loop_margins`](crate::margins::loop_margins),
+//!   [`bandwidth::loop_bandwidth_hz`](crate::bandwidth::loop_bandwidth_hz));
 //! * every inner and outer loop (`L_o,M` (22), `L_o,θ` (37)) stable for
 //!   every `J_arm` (closed-loop eigenvalues), optionally with an outer PM
 //!   and an inner gain margin of at least a given value;
 //! * the contact loop `L_d` (24) stable with PM ≥ `min_contact_pm_deg` over
 //!   the `J_arm × c_arm` grid (default `c_arm ∈ {0, 25, …, 100}` Nm/rad,
-//!   SPEC §7; continuous, as [`closedloop`] defines
+//!   SPEC §7; continuous, as [`closedloop`](crate::closedloop) defines
 //!   `L_d`);
 //! * the analytic bounds respected ([`BoundPolicy`]): (21)
 //!   `K_i,M < (α + J_mot/J_w)² k_tb/J_mot + α b_mot/J_mot + J_mot b_s/J_w²`,
 //!   (36) `K_i,θ < K_p,θ (b_s + b_mot + K_d,θ)/(J_sys + K_d2,θ)`, (38)
-//!   `K_d,θ² + B K_d,θ + C > 0`, each at every `J_arm` (see [`bounds`]);
+//!   `K_d,θ² + B K_d,θ + C > 0`, each at every `J_arm` (see [`bounds`](crate::bounds));
 //!   (23) `ω_in > c_ref/b_s − b_s/J_w` is only a *sufficient* condition
 //!   (derived for `J_ref = b_ref = k_tb = 0` and a stiff bar) and is
 //!   reported but enforced only with [`BoundPolicy::EnforceAll`]: for the
