@@ -3,7 +3,7 @@
 
 use super::*;
 
-/// SPEC §6 / issue 8: equal to scipy to 1e-10 relative.
+/// SPEC §6: equal to scipy to 1e-10 relative.
 const TOL_SCIPY: f64 = 1e-10;
 
 fn golden_path(file: &str) -> PathBuf {

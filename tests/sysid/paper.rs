@@ -5,7 +5,7 @@ use super::*;
 
 /// Number of random true `(J_mot, b_mot)`.
 const N_CASES: u64 = 10;
-/// Noise-free recovery: within 2 % (issue 8).
+/// Noise-free recovery: within 2 %.
 pub(super) const TOL_IDEAL: f64 = 0.02;
 /// Of the 2 × N_CASES = 20 reported 95 % intervals of one test, at most
 /// this many may miss the true value. The expected number of misses of a
