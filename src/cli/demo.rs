@@ -5,12 +5,13 @@
 //! The manoeuvre: hands on with the arm impedance (4), the driver's
 //! intended angle a 40-tone multisine 0.2–10 Hz (0.05 rad RMS, seeded),
 //! 60 s at 1 kHz, 10 ZOH sub-steps per period, the rig's sensor
-//! quantisation. Each controller runs through the CAN protocol: the
+//! quantisation (the direct run is `sbw simulate`'s [`Scenario`] with
+//! seed 1). Each controller runs through the CAN protocol: the
 //! SENSO-Wheel driver, the E2E-protected torque sensor and the supervisor
 //! on the in-process virtual bus against the virtual SENSO-Wheel (the
 //! drive takes each command one sub-step, 0.1 ms, after it was sent; see
 //! `sbw_can::hil`). `--direct` runs the direct simulation instead
-//! (`sbw_core::sim::ClosedLoop`, no bus). Each run is logged to
+//! ([`sbw::analysis::sim::ClosedLoop`], no bus). Each run is logged to
 //! `DIR/demo-<controller>.mcap`.
 
 use std::path::PathBuf;
@@ -19,11 +20,12 @@ use clap::Args;
 use sbw::analysis::sim;
 
 use super::run::{hil_session, hil_trace, MotorArg, RIG_EXCITATION};
-use super::simulate::{
-    build, run_loop, write_log, ConfigArg, ControllerArg, ExcitationArg, SimulateArgs,
-};
+use super::simulate::{build, run_loop, write_log};
 use super::{load_params, Error};
+use sbw::analysis::sim::scenario::{ControllerChoice, ExcitationKind, ExcitationSpec};
+use sbw::analysis::sim::Scenario;
 use sbw::core::control::Kind;
+use sbw::core::plant::Config;
 
 /// `sbw demo [--params FILE | --preset NAME] [--duration S] [--out-dir DIR]`
 #[derive(Args)]
@@ -156,59 +158,35 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
     println!();
     let mut rows = Vec::new();
     let mut logs = Vec::new();
-    for controller in [
-        ControllerArg::Open,
-        ControllerArg::Torque,
-        ControllerArg::Position,
-    ] {
-        let a = SimulateArgs {
+    for controller in ControllerChoice::HAPTIC {
+        let scenario = Scenario {
             controller,
-            config: ConfigArg::Impedance,
-            excitation: ExcitationArg::Multisine,
+            config: Config::Impedance,
+            excitation: ExcitationSpec::new(ExcitationKind::Multisine),
             duration: args.duration,
-            amplitude: None,
-            hz: 2.0,
-            f0: 0.2,
-            f1: 10.0,
-            params: None,
-            preset: None,
             seed: 1,
-            delay: 0,
-            oversampling: 10,
-            quantise: false,
-            torque_noise: 0.0,
-            c_ref: 0.0,
-            k_ref: 0.0,
-            out: None,
+            ..Scenario::default()
         };
-        let periods = (args.duration / p.ts).round() as usize;
+        let name = controller.name();
+        let periods = scenario.periods(p.ts);
         let trace = if args.direct {
-            let mut loop_ = build(&a, &p)?;
-            run_loop(&mut loop_, periods, controller_name(controller))
+            let mut loop_ = build(&scenario, &p)?;
+            run_loop(&mut loop_, periods, name)
         } else {
-            let kind = match controller {
-                ControllerArg::Open => Kind::OpenLoop,
-                ControllerArg::Torque => Kind::Torque,
-                _ => Kind::Position,
-            };
+            let kind = controller.kind().unwrap_or(Kind::Torque);
             let (mut s, clock) = hil_session(&p, kind, MotorArg::Sensowheel, 1, RIG_EXCITATION, 1)?;
             let (trace, fault) = hil_trace(&mut s, &clock, periods);
             if let Some(f) = fault {
-                eprintln!(
-                    "{}: the supervisor latched a fault: {f}",
-                    controller_name(controller)
-                );
+                eprintln!("{name}: the supervisor latched a fault: {f}");
             }
             s.stop()?;
             trace
         };
         let m = sim::metrics(&trace, &p)?;
         if !args.no_logs {
-            let path = args
-                .out_dir
-                .join(format!("demo-{}.mcap", controller_name(controller)));
+            let path = args.out_dir.join(format!("demo-{name}.mcap"));
             let meta = [
-                ("controller", controller_name(controller).to_string()),
+                ("controller", name.to_string()),
                 ("config", "impedance".to_string()),
                 ("excitation", "multisine 0.2-10 Hz".to_string()),
                 (
@@ -227,7 +205,7 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
             write_log(&path, &trace, &meta)?;
             logs.push(path);
         }
-        rows.push((controller_name(controller), m));
+        rows.push((name, m));
     }
     print_table(&rows);
     if !logs.is_empty() {
@@ -238,15 +216,4 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
         }
     }
     Ok(())
-}
-
-fn controller_name(c: ControllerArg) -> &'static str {
-    match c {
-        ControllerArg::Open => "open",
-        ControllerArg::Torque => "torque",
-        ControllerArg::Position => "position",
-        ControllerArg::None => "none",
-        ControllerArg::Reference => "reference",
-        ControllerArg::Motor => "motor",
-    }
 }

@@ -21,7 +21,9 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use clap::builder::TypedValueParser;
 use clap::{Args, ValueEnum};
+use sbw::analysis::sim::scenario::ControllerChoice;
 use sbw::analysis::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
 use sbw::can::bus::{CanBus, SocketCanBus, Tap, VirtualBus};
 use sbw::can::clock::{Clock, RtClock, SimClock};
@@ -41,6 +43,7 @@ use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
+use super::simulate::controller_parser;
 use super::{load_params, Error};
 
 /// Which drive protocol.
@@ -52,25 +55,13 @@ pub enum MotorArg {
     Odrive,
 }
 
-/// Which haptic controller.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum RunController {
-    /// Open loop (9).
-    Open,
-    /// Torque control (13).
-    Torque,
-    /// Position control (25), (29).
-    Position,
-}
-
-impl RunController {
-    fn kind(self) -> Kind {
-        match self {
-            RunController::Open => Kind::OpenLoop,
-            RunController::Torque => Kind::Torque,
-            RunController::Position => Kind::Position,
-        }
-    }
+/// A `--controller` parser offering the three haptic controllers of
+/// [`ControllerChoice`], as their [`Kind`].
+fn haptic_parser() -> impl TypedValueParser<Value = Kind> {
+    controller_parser(&ControllerChoice::HAPTIC).try_map(|c| {
+        c.kind()
+            .ok_or_else(|| format!("`{}` is not a haptic controller", c.name()))
+    })
 }
 
 /// `sbw run --bus virtual|socketcan:IFACE --motor sensowheel|odrive …`
@@ -87,8 +78,8 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1)]
     node_id: u8,
     /// The haptic controller.
-    #[arg(long, value_enum, default_value_t = RunController::Torque)]
-    controller: RunController,
+    #[arg(long, value_parser = haptic_parser(), default_value = "torque")]
+    controller: Kind,
     /// Pace the loop at 1 ms absolute deadlines on the monotonic clock
     /// (always on for SocketCAN).
     #[arg(long)]
@@ -453,7 +444,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     let flush = flush_interval(args.flush_interval_ms)?;
     let bus = parse_bus(&args.bus)?;
     let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
-    let kind = args.controller.kind();
+    let kind = args.controller;
     let periods = (args.duration / p.ts).round() as u64;
     let meta = [
         ("controller", kind.to_string()),

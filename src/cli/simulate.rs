@@ -1,46 +1,60 @@
 //! `sbw simulate`: one closed-loop run with a virtual driver, written to an
 //! MCAP or CSV log, with its figures of merit.
+//!
+//! The options become a [`Scenario`] ([`scenario`]), which checks them and
+//! builds the closed loop; [`cli_error`] words a rejected value as the
+//! option that gave it (`--f0 must be in …`). [`run_loop`] steps the loop
+//! with a progress bar on a terminal, [`write_log`] writes the trace.
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
-use sbw::analysis::sim::{self, ClosedLoop, Law, Metrics, Options, Trace, CHANNELS};
+use sbw::analysis::sim::scenario::{
+    ControllerChoice, ExcitationKind, ExcitationSpec, Field, ScenarioError,
+};
+use sbw::analysis::sim::{self, ClosedLoop, Metrics, Options, Scenario, Trace, CHANNELS};
 use sbw::can::log::{Channel, Log};
-use sbw::core::control::{Haptic, Kind, Limits};
-use sbw::core::excitation::Excitation;
+use sbw::core::control::Limits;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
 use super::{load_params, Error};
 
-/// The control law of a run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ControllerArg {
-    /// Open loop (9).
-    Open,
-    /// Torque control (13).
-    Torque,
-    /// Position control (25), (29).
-    Position,
-    /// Motor off (identification test a).
-    None,
-    /// M_mot = c_ref θ_mot + k_ref ω_mot (identification test b).
-    Reference,
-    /// The excitation is the motor torque, hands off (identification test c).
-    Motor,
+/// A `--controller` parser over [`ControllerChoice`]'s `FromStr`, offering
+/// `choices` with their descriptions.
+pub fn controller_parser(
+    choices: &'static [ControllerChoice],
+) -> impl TypedValueParser<Value = ControllerChoice> {
+    PossibleValuesParser::new(
+        choices
+            .iter()
+            .map(|c| PossibleValue::new(c.name()).help(c.describe())),
+    )
+    .try_map(|s| s.parse::<ControllerChoice>())
 }
 
-impl ControllerArg {
-    /// The haptic kind, for the three controllers.
-    pub fn kind(self) -> Option<Kind> {
-        match self {
-            ControllerArg::Open => Some(Kind::OpenLoop),
-            ControllerArg::Torque => Some(Kind::Torque),
-            ControllerArg::Position => Some(Kind::Position),
-            _ => None,
-        }
-    }
+/// The `--excitation` parser over [`ExcitationKind`]'s `FromStr`.
+fn excitation_parser() -> impl TypedValueParser<Value = ExcitationKind> {
+    PossibleValuesParser::new(ExcitationKind::ALL.iter().map(|k| {
+        PossibleValue::new(k.name()).help(match k {
+            ExcitationKind::Step => "Step at 0.5 s",
+            ExcitationKind::Sine => "Sine at --hz",
+            ExcitationKind::Chirp => "Logarithmic chirp --f0 → --f1 over the run",
+            ExcitationKind::Multisine => "Multisine in [--f0, --f1], seeded phases",
+            ExcitationKind::Noise => "Band-limited noise up to --f1",
+        })
+    }))
+    .try_map(|s| s.parse::<ExcitationKind>())
+}
+
+/// A name with its first letter in upper case (`torque` → `Torque`).
+fn title(name: &str) -> String {
+    let mut c = name.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
 }
 
 /// The plant configuration.
@@ -64,33 +78,18 @@ impl From<ConfigArg> for Config {
     }
 }
 
-/// The driver manoeuvre.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ExcitationArg {
-    /// Step at 0.5 s.
-    Step,
-    /// Sine at --hz.
-    Sine,
-    /// Logarithmic chirp --f0 → --f1 over the run.
-    Chirp,
-    /// Multisine in [--f0, --f1], seeded phases.
-    Multisine,
-    /// Band-limited noise up to --f1.
-    Noise,
-}
-
 /// `sbw simulate …`
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// Control law.
-    #[arg(long, value_enum, default_value_t = ControllerArg::Torque)]
-    pub controller: ControllerArg,
+    #[arg(long, value_parser = controller_parser(&ControllerChoice::ALL), default_value = "torque")]
+    pub controller: ControllerChoice,
     /// Plant configuration.
     #[arg(long, value_enum, default_value_t = ConfigArg::Impedance)]
     pub config: ConfigArg,
     /// Driver manoeuvre.
-    #[arg(long, value_enum, default_value_t = ExcitationArg::Multisine)]
-    pub excitation: ExcitationArg,
+    #[arg(long, value_parser = excitation_parser(), default_value = "multisine")]
+    pub excitation: ExcitationKind,
     /// Simulated time [s].
     #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     pub duration: f64,
@@ -139,65 +138,55 @@ pub struct SimulateArgs {
     pub out: Option<PathBuf>,
 }
 
-fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Error> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(v)
-    } else {
-        Err(format!("--{name} must be in [{lo}, {hi}], got {v}").into())
+/// The command-line option of a field.
+fn flag(field: Field) -> &'static str {
+    match field {
+        Field::Duration | Field::SweepDuration => "duration",
+        Field::Oversampling => "oversampling",
+        Field::DelaySamples => "delay",
+        Field::TorqueNoise => "torque-noise",
+        Field::CRef => "c-ref",
+        Field::KRef => "k-ref",
+        Field::Amplitude | Field::Rms => "amplitude",
+        Field::Hz => "hz",
+        Field::F0 => "f0",
+        Field::F1 | Field::CutoffHz => "f1",
+        // Not options of `sbw simulate`.
+        other => other.name(),
     }
 }
 
-/// Build the excitation from the arguments.
-pub fn excitation(a: &SimulateArgs) -> Result<Excitation, Error> {
-    let default_amp = match (a.controller, a.config) {
-        (ControllerArg::Motor, _) => 0.3,
-        (_, ConfigArg::Impedance) => 0.05,
-        _ => 1.0,
-    };
-    let amp = check("amplitude", a.amplitude.unwrap_or(default_amp), -10.0, 10.0)?;
-    let f0 = check("f0", a.f0, 1e-3, 200.0)?;
-    let f1 = check("f1", a.f1, 1e-3, 200.0)?;
-    if f1 < f0 {
-        return Err(format!("--f1 ({f1} Hz) must not be below --f0 ({f0} Hz)").into());
+/// A rejected scenario in the words of the command line.
+pub fn cli_error(e: ScenarioError) -> Error {
+    match e {
+        ScenarioError::Range {
+            field: Field::Oversampling,
+            got,
+            ..
+        } => format!("--oversampling must be in 1..=1000, got {got}"),
+        ScenarioError::Range {
+            field: Field::DelaySamples,
+            got,
+            ..
+        } => format!("--delay must be 0 or 1, got {got}"),
+        ScenarioError::Range { field, lo, hi, got } => {
+            format!("--{} must be in [{lo}, {hi}], got {got}", flag(field))
+        }
+        ScenarioError::Band { f0, f1 } => {
+            format!("--f1 ({f1} Hz) must not be below --f0 ({f0} Hz)")
+        }
+        ScenarioError::MotorNeedsHandsOff { .. } => {
+            "--controller motor is the hands-off motor-excitation test: use --config hands-off"
+                .to_owned()
+        }
+        other => other.to_string(),
     }
-    Ok(match a.excitation {
-        ExcitationArg::Step => Excitation::Step {
-            amplitude: amp,
-            t0: 0.5,
-        },
-        ExcitationArg::Sine => Excitation::Sine {
-            amplitude: amp,
-            hz: check("hz", a.hz, 1e-3, 200.0)?,
-        },
-        ExcitationArg::Chirp => Excitation::Chirp {
-            amplitude: amp,
-            f0,
-            f1,
-            duration: a.duration,
-        },
-        ExcitationArg::Multisine => Excitation::Multisine {
-            rms: amp,
-            f0,
-            f1,
-            tones: 40,
-        },
-        ExcitationArg::Noise => Excitation::Noise {
-            rms: amp,
-            cutoff_hz: f1,
-        },
-    })
+    .into()
 }
 
-/// Build the closed loop from the arguments.
-pub fn build(a: &SimulateArgs, p: &Params) -> Result<ClosedLoop<f64>, Error> {
-    check("duration", a.duration, 1e-3, 3600.0)?;
-    if a.delay > 1 {
-        return Err(format!("--delay must be 0 or 1, got {}", a.delay).into());
-    }
-    if a.oversampling == 0 || a.oversampling > 1000 {
-        return Err(format!("--oversampling must be in 1..=1000, got {}", a.oversampling).into());
-    }
-    check("torque-noise", a.torque_noise, 0.0, 10.0)?;
+/// The scenario of the arguments: `--hz` is the sine's, `--f1` also the
+/// noise corner; `--f0` and `--f1` are checked whatever the excitation.
+pub fn scenario(a: &SimulateArgs) -> Scenario {
     let mut limits = Limits::default();
     if a.quantise {
         limits.quantum = Some(Limits::SENSO_QUANTUM);
@@ -209,32 +198,31 @@ pub fn build(a: &SimulateArgs, p: &Params) -> Result<ClosedLoop<f64>, Error> {
         ..Options::default()
     };
     options.sensors.torque_noise = a.torque_noise;
-    let law = match a.controller {
-        ControllerArg::None => Law::Off,
-        ControllerArg::Reference => Law::Reference {
-            c_ref: check("c-ref", a.c_ref, 0.0, 1e4)?,
-            k_ref: check("k-ref", a.k_ref, 0.0, 1e3)?,
+    let kind = a.excitation;
+    let reference = a.controller == ControllerChoice::Reference;
+    Scenario {
+        controller: a.controller,
+        config: a.config.into(),
+        excitation: ExcitationSpec {
+            amplitude: a.amplitude,
+            f0: Some(a.f0),
+            f1: Some(a.f1),
+            hz: (kind == ExcitationKind::Sine).then_some(a.hz),
+            cutoff_hz: (kind == ExcitationKind::Noise).then_some(a.f1),
+            ..ExcitationSpec::new(kind)
         },
-        ControllerArg::Motor => {
-            if a.config != ConfigArg::HandsOff {
-                return Err("--controller motor is the hands-off motor-excitation test: use --config hands-off".into());
-            }
-            Law::Motor
-        }
-        c => Law::Haptic(Haptic::try_new(
-            p,
-            &limits,
-            c.kind().unwrap_or(Kind::Torque),
-        )?),
-    };
-    Ok(ClosedLoop::new(
-        p,
-        a.config.into(),
-        law,
-        excitation(a)?,
-        a.seed,
+        duration: a.duration,
+        seed: a.seed,
         options,
-    )?)
+        c_ref: reference.then_some(a.c_ref),
+        k_ref: reference.then_some(a.k_ref),
+    }
+}
+
+/// Build the closed loop of a scenario, errors in the words of the
+/// command line.
+pub fn build(s: &Scenario, p: &Params) -> Result<ClosedLoop<f64>, Error> {
+    s.build(p).map_err(cli_error)
 }
 
 /// Run with a progress bar on a terminal for runs longer than a second of
@@ -311,12 +299,17 @@ pub fn print_metrics(m: &Metrics) {
 /// Run `sbw simulate`.
 pub fn run(a: &SimulateArgs) -> Result<(), Error> {
     let p = load_params(a.params.as_deref(), a.preset.as_deref())?;
-    let mut sim = build(a, &p)?;
-    let periods = (a.duration / p.ts).round() as usize;
+    let s = scenario(a);
+    let mut sim = build(&s, &p)?;
+    let periods = s.periods(p.ts);
     let trace = run_loop(&mut sim, periods, "simulate");
     println!(
-        "{:?} control, {:?} plant, {:?} excitation, {} s, seed {}",
-        a.controller, a.config, a.excitation, a.duration, a.seed
+        "{} control, {:?} plant, {} excitation, {} s, seed {}",
+        title(a.controller.name()),
+        a.config,
+        title(a.excitation.name()),
+        a.duration,
+        a.seed
     );
     match sim::metrics(&trace, &p) {
         Ok(m) => print_metrics(&m),
@@ -324,9 +317,9 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
     }
     if let Some(out) = &a.out {
         let meta = [
-            ("controller", format!("{:?}", a.controller).to_lowercase()),
+            ("controller", a.controller.name().to_string()),
             ("config", format!("{:?}", a.config).to_lowercase()),
-            ("excitation", format!("{:?}", a.excitation).to_lowercase()),
+            ("excitation", a.excitation.name().to_string()),
             ("seed", a.seed.to_string()),
             // What `sbw identify` needs to model the run: the transport
             // delay of the command, and the known law of test (b) (6).
@@ -339,7 +332,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
             ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
         ];
         let mut meta = meta.to_vec();
-        if a.controller == ControllerArg::Reference {
+        if a.controller == ControllerChoice::Reference {
             meta.push(("c_ref", a.c_ref.to_string()));
             meta.push(("k_ref", a.k_ref.to_string()));
         }

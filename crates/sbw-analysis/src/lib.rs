@@ -22,7 +22,7 @@
 //! | [`tune`] | the gain search against stated loop targets |
 //! | [`calibrate`] | the reproduction targets of the paper and the calibration search |
 //! | [`sysid`] | Welch spectra, H1 with coherence gate, the weighted fit of `J_mot`, `b_mot` |
-//! | [`sim`] | the batch runner over [`sbw_core::sim::ClosedLoop`] and its metrics |
+//! | [`sim`] | the batch runner over [`sbw_core::sim::ClosedLoop`], its metrics, and the [`sim::Scenario`] of one run |
 //!
 //! ## Conventions
 //!
