@@ -559,11 +559,11 @@ fn simulate_py<'py>(
     )?;
     let trace = match setup.precision {
         sosfilt::Precision::F64 => {
-            let sim = setup.build::<f64>().map_err(simulate::sim_error)?;
+            let sim = setup.build::<f64>()?;
             simulate::run(py, sim, setup.periods)?
         }
         sosfilt::Precision::F32 => {
-            let sim = setup.build::<f32>().map_err(simulate::sim_error)?;
+            let sim = setup.build::<f32>()?;
             simulate::run(py, sim, setup.periods)?
         }
     };
