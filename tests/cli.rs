@@ -103,3 +103,70 @@ fn bad_arguments_are_usage_errors() {
     let (code, _, _) = sbw(&["demo", "--frobnicate"]);
     assert_eq!(code, 2);
 }
+
+#[test]
+fn simulate_rejects_values_naming_the_option() {
+    for (args, message) in [
+        (
+            &["--duration", "0"][..],
+            "--duration must be in [0.001, 3600], got 0",
+        ),
+        (&["--delay", "2"], "--delay must be 0 or 1, got 2"),
+        (
+            &["--oversampling", "0"],
+            "--oversampling must be in 1..=1000, got 0",
+        ),
+        (
+            &["--torque-noise", "11"],
+            "--torque-noise must be in [0, 10], got 11",
+        ),
+        (
+            &["--controller", "reference", "--c-ref", "-1"],
+            "--c-ref must be in [0, 10000], got -1",
+        ),
+        (
+            &["--controller", "reference", "--k-ref", "2000"],
+            "--k-ref must be in [0, 1000], got 2000",
+        ),
+        (
+            &["--controller", "motor"],
+            "--controller motor is the hands-off motor-excitation test: use --config hands-off",
+        ),
+        (
+            &["--amplitude", "11"],
+            "--amplitude must be in [-10, 10], got 11",
+        ),
+        (&["--f0", "0"], "--f0 must be in [0.001, 200], got 0"),
+        (
+            &["--excitation", "step", "--f1", "300"],
+            "--f1 must be in [0.001, 200], got 300",
+        ),
+        (
+            &["--f0", "5", "--f1", "1"],
+            "--f1 (1 Hz) must not be below --f0 (5 Hz)",
+        ),
+        (
+            &["--excitation", "sine", "--hz", "0"],
+            "--hz must be in [0.001, 200], got 0",
+        ),
+    ] {
+        let mut all = vec!["simulate"];
+        all.extend_from_slice(args);
+        let (code, _, err) = sbw(&all);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert_eq!(err.trim(), format!("error: {message}"), "{args:?}");
+    }
+    // Names outside the choices are clap's errors, listing the choices.
+    let (code, _, err) = sbw(&["simulate", "--controller", "open_loop"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("[possible values: open, torque, position, none, reference, motor]"),
+        "{err}"
+    );
+    let (code, _, err) = sbw(&["run", "--controller", "none"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("[possible values: open, torque, position]"),
+        "{err}"
+    );
+}
