@@ -5,14 +5,13 @@
 //! The manoeuvre: hands on with the arm impedance (4), the driver's
 //! intended angle a 40-tone multisine 0.2–10 Hz (0.05 rad RMS, seeded),
 //! 60 s at 1 kHz, 10 ZOH sub-steps per period, the rig's sensor
-//! quantisation (the direct run is `sbw simulate`'s [`Scenario`] with
-//! seed 1). Each controller runs through the CAN protocol: the
+//! quantisation. Each controller runs through the CAN protocol: the
 //! SENSO-Wheel driver, the E2E-protected torque sensor and the supervisor
 //! on the in-process virtual bus against the virtual SENSO-Wheel (the
 //! drive takes each command one sub-step, 0.1 ms, after it was sent; see
-//! `sbw_can::hil`). `--direct` runs the direct simulation instead
-//! ([`sbw::analysis::sim::ClosedLoop`], no bus). Each run is logged to
-//! `DIR/demo-<controller>.mcap`.
+//! `sbw_can::hil`). `--direct` runs the direct simulation instead, no bus:
+//! the default [`Scenario`] (that of `sbw simulate`) with the controller
+//! and seed 1. Each run is logged to `DIR/demo-<controller>.mcap`.
 
 use std::path::PathBuf;
 
