@@ -25,7 +25,7 @@
 //! | [`calibrate`] | the calibration search of the parameters to those targets |
 //! | [`sweeps`] | the data of the paper's Figs. 4b, 4c, 5 and 6 on their default grids |
 //! | [`sysid`] | Welch spectra, H1 with coherence gate, the weighted fit of `J_mot`, `b_mot` |
-//! | [`sim`] | the batch runner over [`sbw_core::sim::ClosedLoop`] and its metrics |
+//! | [`sim`] | the batch runner over [`sbw_core::sim::ClosedLoop`], its metrics, and the [`sim::Scenario`] of one run |
 //!
 //! ## Conventions
 //!
