@@ -175,6 +175,16 @@ fn real(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<f64> {
     })
 }
 
+/// `Struct { field: table.float("field")?, .. }`: each field read from the
+/// key of the same name, in the order written.
+macro_rules! floats {
+    ($table:expr => $ty:ident { $($field:ident),+ $(,)? }) => {
+        $ty {
+            $($field: $table.float(stringify!($field))?,)+
+        }
+    };
+}
+
 /// Parse a params dict without validating it (see the module docs).
 pub fn parse_unchecked(obj: &Bound<'_, PyAny>) -> PyResult<Params> {
     let top = Table::new(obj, "", TOP_KEYS)?;
@@ -182,38 +192,18 @@ pub fn parse_unchecked(obj: &Bound<'_, PyAny>) -> PyResult<Params> {
     let gains = top.table("gains", "gains", GAINS_KEYS)?;
     let torque = gains.table("torque", "gains.torque", TORQUE_KEYS)?;
     let position = gains.table("position", "gains.position", POSITION_KEYS)?;
-    let (r, t, q) = (&reference, &torque, &position);
     Ok(Params {
-        plant: PlantParams {
-            j_s: top.float("j_s")?,
-            b_s: top.float("b_s")?,
-            c_tb: top.float("c_tb")?,
-            k_tb: top.float("k_tb")?,
-            j_mot: top.float("j_mot")?,
-            b_mot: top.float("b_mot")?,
-        },
-        arm: ArmParams {
-            j_arm: top.float("j_arm")?,
-            c_arm: top.float("c_arm")?,
-            k_arm: top.float("k_arm")?,
-        },
+        plant: floats!(top => PlantParams { j_s, b_s, c_tb, k_tb, j_mot, b_mot }),
+        arm: floats!(top => ArmParams { j_arm, c_arm, k_arm }),
         reference: ReferenceParams {
-            num: r.coeffs::<3>("num")?,
-            den: r.coeffs::<5>("den")?,
-            omega_f: r.float("omega_f")?,
-            d_f: r.float("d_f")?,
+            num: reference.coeffs::<3>("num")?,
+            den: reference.coeffs::<5>("den")?,
+            omega_f: reference.float("omega_f")?,
+            d_f: reference.float("d_f")?,
         },
         gains: Gains {
-            torque: TorqueGains {
-                kp: t.float("kp")?,
-                ki: t.float("ki")?,
-            },
-            position: PositionGains {
-                kp: q.float("kp")?,
-                kd: q.float("kd")?,
-                ki: q.float("ki")?,
-                kd2: q.float("kd2")?,
-            },
+            torque: floats!(torque => TorqueGains { kp, ki }),
+            position: floats!(position => PositionGains { kp, kd, ki, kd2 }),
         },
         ts: top.float("ts")?,
     })
