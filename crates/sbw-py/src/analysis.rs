@@ -36,17 +36,23 @@ pub enum LoopName {
     Contact(Kind),
 }
 
-/// Names accepted for `loop`.
-pub const LOOP_NAMES: &[&str] = &[
-    "L_O",
-    "L_in_M",
-    "L_o_M",
-    "L_in_theta",
-    "L_o_theta",
-    "L_d_open_loop",
-    "L_d_torque",
-    "L_d_position",
-];
+/// Names accepted for `loop`: the names of the five main loops
+/// ([`Loop::name`]), then of `L_d` (24) of each controller
+/// ([`closedloop::contact_loop_name`]).
+pub const LOOP_NAMES: &[&str] = &{
+    let mut names = [""; Loop::ALL.len() + Kind::ALL.len()];
+    let mut i = 0;
+    while i < Loop::ALL.len() {
+        names[i] = Loop::ALL[i].name();
+        i += 1;
+    }
+    let mut k = 0;
+    while k < Kind::ALL.len() {
+        names[i + k] = closedloop::contact_loop_name(Kind::ALL[k]);
+        k += 1;
+    }
+    names
+};
 
 impl LoopName {
     /// Parse a `loop` argument.
