@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any
+from typing import Any, Callable, TypeVar
 
 import control
 import numpy as np
@@ -37,6 +37,8 @@ from hypothesis import strategies as st
 import independent_loops as il
 import sbw
 
+_T = TypeVar("_T")
+
 LOOPS = ["L_O", "L_in_M", "L_o_M", "L_in_theta", "L_o_theta"]
 ARMS = ["none", "rigid"]
 SETTINGS = [("continuous", 0), ("discrete", 0), ("discrete", 1)]
@@ -45,6 +47,28 @@ DB_3 = 20.0 * math.log10(1.0 / math.sqrt(2.0))  # SPEC §5: |T(0)|/√2
 
 PM_TOL_DEG = 0.5
 BW_RTOL = 0.01
+
+
+AXES: dict[str, list[Any]] = {
+    "preset": PRESETS,
+    "domain,delay": SETTINGS,
+    "arm": ARMS,
+    "name": LOOPS,
+}
+
+
+def each(*axes: str | tuple[str, list[Any]]) -> Callable[[_T], _T]:
+    """The ``pytest.mark.parametrize`` of each axis, outermost first, as if
+    written one above the other: an axis is a key of ``AXES`` or an
+    ``(argnames, values)`` pair."""
+
+    def apply(test: _T) -> _T:
+        for axis in reversed(axes):
+            names, values = (axis, AXES[axis]) if isinstance(axis, str) else axis
+            test = pytest.mark.parametrize(names, values)(test)
+        return test
+
+    return apply
 
 
 def grid(p: Any, domain: str, n: int = 400, low: float = -1.0) -> np.ndarray:
@@ -69,10 +93,7 @@ def resolvent(A: Any, B: Any, C: Any, D: Any, x: np.ndarray) -> np.ndarray:
     return np.array([(C @ np.linalg.solve(xi * np.eye(n) - A, B) + D)[0, 0] for xi in x])
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("domain,delay", SETTINGS)
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("name", LOOPS)
+@each("preset", "domain,delay", "arm", "name")
 def test_freqresp_is_that_of_the_returned_state_space(
     preset: str, name: str, arm: str, domain: str, delay: int
 ) -> None:
@@ -97,9 +118,7 @@ def test_freqresp_is_that_of_the_returned_state_space(
     assert rel(got, np.asarray(sys(x)).reshape(-1)) <= tol
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("domain,delay", SETTINGS)
-@pytest.mark.parametrize("arm", ARMS)
+@each("preset", "domain,delay", "arm")
 def test_freqresp_equals_scipy_freqresp_where_scipy_is_accurate(
     preset: str, arm: str, domain: str, delay: int
 ) -> None:
@@ -122,10 +141,7 @@ def test_freqresp_equals_scipy_freqresp_where_scipy_is_accurate(
     assert rel(got, want) <= (1e-9 if dt is None else 1e-7)
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("domain,delay", SETTINGS)
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("name", LOOPS)
+@each("preset", "domain,delay", "arm", "name")
 def test_freqresp_equals_the_independent_python_control_loop(
     preset: str, name: str, arm: str, domain: str, delay: int
 ) -> None:
@@ -220,9 +236,7 @@ def check_margins_against_python_control(p: Any, name: str, arm: str) -> dict[st
     return m
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("name", LOOPS)
+@each("preset", "arm", "name")
 def test_continuous_margins_equal_python_control(preset: str, name: str, arm: str) -> None:
     m = check_margins_against_python_control(sbw.preset(preset), name, arm)
     assert m["name"] == name and m["arm"] == arm and m["domain"] == "continuous"
@@ -244,10 +258,7 @@ def frd_margins(p: Any, name: str, arm: str, delay: int) -> tuple[float, float]:
     return abs(float(pm)), float(wgc) / (2 * math.pi)
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("delay", [0, 1])
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("name", LOOPS)
+@each("preset", ("delay", [0, 1]), "arm", "name")
 def test_discrete_margins_equal_python_control_frd(
     preset: str, name: str, arm: str, delay: int
 ) -> None:
@@ -263,9 +274,7 @@ def ctl_bandwidth_hz(lp: control.LTI) -> float:
     return float(control.bandwidth(t, dbdrop=DB_3)) / (2 * math.pi)
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("controller,inner", [("torque", "L_in_M"), ("position", "L_in_theta")])
+@each("preset", "arm", ("controller,inner", [("torque", "L_in_M"), ("position", "L_in_theta")]))
 def test_bandwidth_equals_python_control(preset: str, controller: str, inner: str, arm: str) -> None:
     p = sbw.preset(preset)
     got = sbw.bandwidth(p, controller, arm)
@@ -274,9 +283,7 @@ def test_bandwidth_equals_python_control(preset: str, controller: str, inner: st
     assert abs(got / want - 1.0) <= BW_RTOL  # 1 %
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("name", ["L_O", "L_o_M", "L_o_theta"])
+@each("preset", "arm", ("name", ["L_O", "L_o_M", "L_o_theta"]))
 def test_outer_loop_bandwidth_equals_python_control(preset: str, name: str, arm: str) -> None:
     p = sbw.preset(preset)
     got = sbw.loop_bandwidth(p, name, arm)
@@ -314,10 +321,7 @@ def check_stability(p: Any, name: str, arm: str, domain: str, delay: int) -> dic
     return m
 
 
-@pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("domain,delay", SETTINGS)
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("name", LOOPS)
+@each("preset", "domain,delay", "arm", "name")
 def test_stability_is_the_eigenvalues_and_the_nyquist_count(
     preset: str, name: str, arm: str, domain: str, delay: int
 ) -> None:
@@ -391,8 +395,7 @@ def test_random_loops_stability_agrees_with_eigenvalues_nyquist_and_pm_sign(
     check_margin_signs(p, name, arm, m)
 
 
-@pytest.mark.parametrize("controller", ["open_loop", "torque", "position"])
-@pytest.mark.parametrize("arm", ARMS)
+@each(("controller", ["open_loop", "torque", "position"]), "arm")
 def test_contact_loop_is_the_closed_haptic_loop_with_the_arm(controller: str, arm: str) -> None:
     # L_d = (c_arm + k_arm s) θ_s/M_arm of the closed haptic loop (24):
     # rebuilt here from haptic_state_space's θ_s, ω_s outputs.
@@ -410,9 +413,7 @@ def test_contact_loop_is_the_closed_haptic_loop_with_the_arm(controller: str, ar
     assert m["stable"] == (m["closed_loop_unstable"] == 0)
 
 
-@pytest.mark.parametrize("controller,outer", [("open_loop", "L_O"), ("torque", "L_o_M"), ("position", "L_o_theta")])
-@pytest.mark.parametrize("arm", ARMS)
-@pytest.mark.parametrize("domain,delay", SETTINGS)
+@each(("controller,outer", [("open_loop", "L_O"), ("torque", "L_o_M"), ("position", "L_o_theta")]), "arm", "domain,delay")
 def test_haptic_loop_has_the_outer_loops_stability(
     controller: str, outer: str, arm: str, domain: str, delay: int
 ) -> None:
