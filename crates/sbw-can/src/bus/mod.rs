@@ -78,35 +78,28 @@ pub trait CanBus {
     }
 }
 
-impl<B: CanBus + ?Sized> CanBus for &mut B {
-    fn send(&mut self, frame: &CanFrame) -> Result<(), BusError> {
-        (**self).send(frame)
-    }
-    fn receive(&mut self, timeout: Duration) -> Result<CanFrame, BusError> {
-        (**self).receive(timeout)
-    }
-    fn try_receive(&mut self) -> Result<Option<CanFrame>, BusError> {
-        (**self).try_receive()
-    }
-    fn set_filters(&mut self, filters: &[Filter]) -> Result<(), BusError> {
-        (**self).set_filters(filters)
-    }
+/// `CanBus` for a pointer to a bus: every method forwards to the bus
+/// pointed to.
+macro_rules! forward_can_bus {
+    ($($ptr:ty),+) => {$(
+        impl<B: CanBus + ?Sized> CanBus for $ptr {
+            fn send(&mut self, frame: &CanFrame) -> Result<(), BusError> {
+                (**self).send(frame)
+            }
+            fn receive(&mut self, timeout: Duration) -> Result<CanFrame, BusError> {
+                (**self).receive(timeout)
+            }
+            fn try_receive(&mut self) -> Result<Option<CanFrame>, BusError> {
+                (**self).try_receive()
+            }
+            fn set_filters(&mut self, filters: &[Filter]) -> Result<(), BusError> {
+                (**self).set_filters(filters)
+            }
+        }
+    )+};
 }
 
-impl<B: CanBus + ?Sized> CanBus for Box<B> {
-    fn send(&mut self, frame: &CanFrame) -> Result<(), BusError> {
-        (**self).send(frame)
-    }
-    fn receive(&mut self, timeout: Duration) -> Result<CanFrame, BusError> {
-        (**self).receive(timeout)
-    }
-    fn try_receive(&mut self) -> Result<Option<CanFrame>, BusError> {
-        (**self).try_receive()
-    }
-    fn set_filters(&mut self, filters: &[Filter]) -> Result<(), BusError> {
-        (**self).set_filters(filters)
-    }
-}
+forward_can_bus!(&mut B, Box<B>);
 
 /// Which identifier formats a [`Filter`] accepts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

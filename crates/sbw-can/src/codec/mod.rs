@@ -28,6 +28,75 @@ use core::fmt;
 
 use embedded_can::{Frame, Id, StandardId};
 
+/// The accessors, `Display` and `Debug` of an error-flag word `$name($raw)`
+/// whose impl has `NAMED` (flag, name) pairs and `unknown()`: `Display`
+/// lists the set flags' names joined by ` | `, then any unknown bits in
+/// `$hex` hex digits, or `none`; `Debug` adds the raw word.
+macro_rules! flag_word {
+    ($(#[$display_doc:meta])* $name:ident($raw:ty), $hex:literal) => {
+        impl $name {
+            /// The raw word.
+            #[must_use]
+            pub const fn bits(self) -> $raw {
+                self.0
+            }
+
+            /// No bit set.
+            #[must_use]
+            pub const fn is_empty(self) -> bool {
+                self.0 == 0
+            }
+
+            /// All bits of `other` are set.
+            #[must_use]
+            pub const fn contains(self, other: $name) -> bool {
+                self.0 & other.0 == other.0
+            }
+        }
+
+        $(#[$display_doc])*
+        impl core::fmt::Display for $name {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                if self.is_empty() {
+                    return f.write_str("none");
+                }
+                let mut sep = "";
+                for (flag, name) in Self::NAMED {
+                    if self.contains(flag) {
+                        write!(f, "{sep}{name}")?;
+                        sep = " | ";
+                    }
+                }
+                if self.unknown() != 0 {
+                    write!(f, "{sep}0x{:0w$X}", self.unknown(), w = $hex)?;
+                }
+                Ok(())
+            }
+        }
+
+        impl core::fmt::Debug for $name {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "{}(0x{:0w$X}: {self})", stringify!($name), self.0, w = $hex)
+            }
+        }
+    };
+}
+
+/// `decode_frame`: the message's `decode` applied to any standard data
+/// frame (`$arg`: what `decode` takes before the id and payload).
+macro_rules! decode_frame {
+    ($($arg:ident: $ty:ty),*) => {
+        /// [`decode`](Self::decode) any standard data frame.
+        pub fn decode_frame<F: embedded_can::Frame>(
+            $($arg: $ty,)*
+            frame: &F,
+        ) -> Result<Self, crate::codec::DecodeError> {
+            let (id, data) = crate::codec::standard_data(frame)?;
+            Self::decode($($arg,)* id, data)
+        }
+    };
+}
+
 pub mod odrive;
 pub mod sensowheel;
 pub mod torque_sensor;

@@ -32,11 +32,10 @@
 //! ```
 
 use core::f64::consts::TAU;
-use core::fmt;
 
 use embedded_can::{Frame, StandardId};
 
-use super::{check, le_f32, le_u32, standard_data, DecodeError, EncodeError};
+use super::{check, le_f32, le_u32, DecodeError, EncodeError};
 use crate::CanFrame;
 
 /// Every CANSimple message of the vendor DBC has DLC 8.
@@ -275,24 +274,6 @@ impl AxisError {
         (Self::UNKNOWN_POSITION, "unknown position"),
     ];
 
-    /// The raw word.
-    #[must_use]
-    pub const fn bits(self) -> u32 {
-        self.0
-    }
-
-    /// No bit set.
-    #[must_use]
-    pub const fn is_empty(self) -> bool {
-        self.0 == 0
-    }
-
-    /// All bits of `other` are set.
-    #[must_use]
-    pub const fn contains(self, other: AxisError) -> bool {
-        self.0 & other.0 == other.0
-    }
-
     /// The set bits that have no name here.
     #[must_use]
     pub fn unknown(self) -> u32 {
@@ -301,31 +282,11 @@ impl AxisError {
     }
 }
 
-/// `motor failed | watchdog timer expired | 0x00000002`, or `none`.
-impl fmt::Display for AxisError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.is_empty() {
-            return f.write_str("none");
-        }
-        let mut sep = "";
-        for (flag, name) in Self::NAMED {
-            if self.contains(flag) {
-                write!(f, "{sep}{name}")?;
-                sep = " | ";
-            }
-        }
-        if self.unknown() != 0 {
-            write!(f, "{sep}0x{:08X}", self.unknown())?;
-        }
-        Ok(())
-    }
-}
-
-impl fmt::Debug for AxisError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "AxisError(0x{:08X}: {self})", self.0)
-    }
-}
+flag_word!(
+    /// `motor failed | watchdog timer expired | 0x00000002`, or `none`.
+    AxisError(u32),
+    8
+);
 
 /// Controller modes (`ControlMode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -437,11 +398,7 @@ impl Heartbeat {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x07, host → drive: request an axis state.
@@ -479,11 +436,7 @@ impl SetAxisState {
         }
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x0B, host → drive: control and input mode.
@@ -529,11 +482,7 @@ impl SetControllerMode {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x09, drive → host: position and velocity estimates.
@@ -571,11 +520,7 @@ impl EncoderEstimates {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x0E, host → drive: torque setpoint.
@@ -604,11 +549,7 @@ impl SetInputTorque {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 #[cfg(test)]

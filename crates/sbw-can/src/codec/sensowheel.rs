@@ -60,11 +60,7 @@
 use core::f64::consts::{PI, TAU};
 use core::fmt;
 
-use embedded_can::Frame;
-
-use super::{
-    check, le_i16, le_i32, le_u16, quantize, sid, standard_data, DecodeError, EncodeError,
-};
+use super::{check, le_i16, le_i32, le_u16, quantize, sid, DecodeError, EncodeError};
 use crate::CanFrame;
 
 /// Host → wheel: state transition, mode, aux flags, end stops, torque limits.
@@ -312,24 +308,6 @@ impl ErrorFlags {
         (Self::CAN_WATCHDOG, "CAN watchdog"),
     ];
 
-    /// The raw word.
-    #[must_use]
-    pub const fn bits(self) -> u16 {
-        self.0
-    }
-
-    /// No bit set.
-    #[must_use]
-    pub const fn is_empty(self) -> bool {
-        self.0 == 0
-    }
-
-    /// All bits of `other` are set.
-    #[must_use]
-    pub const fn contains(self, other: ErrorFlags) -> bool {
-        self.0 & other.0 == other.0
-    }
-
     /// The set bits that have no name here (bits 8–15).
     #[must_use]
     pub const fn unknown(self) -> u16 {
@@ -344,31 +322,11 @@ impl core::ops::BitOr for ErrorFlags {
     }
 }
 
-/// `overcurrent | CAN watchdog | 0x0100`, or `none`.
-impl fmt::Display for ErrorFlags {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.is_empty() {
-            return f.write_str("none");
-        }
-        let mut sep = "";
-        for (flag, name) in Self::NAMED {
-            if self.contains(flag) {
-                write!(f, "{sep}{name}")?;
-                sep = " | ";
-            }
-        }
-        if self.unknown() != 0 {
-            write!(f, "{sep}0x{:04X}", self.unknown())?;
-        }
-        Ok(())
-    }
-}
-
-impl fmt::Debug for ErrorFlags {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "ErrorFlags(0x{:04X}: {self})", self.0)
-    }
-}
+flag_word!(
+    /// `overcurrent | CAN watchdog | 0x0100`, or `none`.
+    ErrorFlags(u16),
+    4
+);
 
 /// 0x200, host → wheel: state transition and configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -461,11 +419,7 @@ impl Control {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(id, data)
-    }
+    decode_frame!();
 }
 
 /// 0x210, wheel → host: state, mode, aux flags in effect, errors.
@@ -518,11 +472,7 @@ impl Status {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(id, data)
-    }
+    decode_frame!();
 }
 
 /// 0x201, host → wheel: the torque command and the drive's own passive
@@ -589,11 +539,7 @@ impl Command {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(id, data)
-    }
+    decode_frame!();
 }
 
 /// 0x211, wheel → host: the measured motion and torque.
@@ -649,11 +595,7 @@ impl Feedback {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(id, data)
-    }
+    decode_frame!();
 }
 
 #[cfg(test)]
