@@ -2,15 +2,12 @@
 //! counted by a global allocator over 10⁵ steps (SPEC §9).
 //!
 //! This file is its own test binary with one `#[test]`, and the counting
-//! allocator counts only on the thread inside [`count`] (a thread-local
-//! flag), so the test harness's own threads — which allocate, e.g. to
+//! allocator (`crates/sbw-can/tests/support/counting_alloc.rs`, shared with
+//! sbw-can's `tests/alloc.rs`) counts only on the thread inside [`count`]
+//! (a thread-local flag), so the test harness's own threads — which allocate, e.g. to
 //! report a slow test on a loaded machine — cannot add to the figure.
 //! `GlobalAlloc` is an unsafe trait, hence the `allow`.
 #![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sbw::core::control::{Controller, Haptic, Kind, Limits, Measurement};
 use sbw::core::excitation::Excitation;
@@ -19,50 +16,11 @@ use sbw::core::plant::{self, Config, DiscretePlant, OversampledPlant};
 use sbw::core::reference::Reference;
 use sbw::core::sim::{ClosedLoop, Law, Options};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    // Const-initialised: reading it never allocates.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if COUNTING.with(Cell::get) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: forwards every call unchanged to the system allocator, which
-// upholds the `GlobalAlloc` contract; the counter has no effect on memory.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "../crates/sbw-can/tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::count;
 
 const STEPS: usize = 100_000;
-
-/// Allocations made by this thread while `f` runs.
-fn count(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.load(Ordering::Relaxed) - before
-}
 
 #[test]
 fn per_step_code_never_allocates() {

@@ -1,21 +1,17 @@
 //! Zero heap allocations in the host's per-period path
 //! ([`Session::tick`]: bus reads, driver, E2E receiver, supervisor,
 //! controller, command) and in the virtual rig's period, for both drives,
-//! through a fault and its ramp to the disabled state, counted by a global
-//! allocator (the pattern of the workspace's `tests/alloc.rs`).
+//! through a fault and its ramp to the disabled state, counted by the
+//! global allocator of `tests/support/counting_alloc.rs` (shared with the
+//! workspace's `tests/alloc.rs`).
 //!
 //! Its own test binary with one `#[test]`; the allocator counts only on the
-//! thread inside the counted region (a thread-local flag, as in the
-//! workspace's `tests/alloc.rs`), so the harness's own threads — which
-//! allocate, e.g. to report a slow test on a loaded machine, and once did
-//! add 4 to this figure — cannot. The virtual bus's queues are warmed up before counting: a
-//! `VecDeque` grows to its working size once, as a socket buffer is sized
-//! once.
+//! thread inside [`count`] (a thread-local flag), so the harness's own
+//! threads — which allocate, e.g. to report a slow test on a loaded
+//! machine, and once did add 4 to this figure — cannot. The virtual bus's
+//! queues are warmed up before counting: a `VecDeque` grows to its working
+//! size once, as a socket buffer is sized once.
 #![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sbw_can::bus::{Faults, Filter, VirtualBus};
 use sbw_can::clock::SimClock;
@@ -34,51 +30,19 @@ use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sim::Options;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    // Const-initialised: reading it never allocates.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if COUNTING.with(Cell::get) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: forwards every call unchanged to the system allocator, which
-// upholds the `GlobalAlloc` contract; the counter has no effect on memory.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::count;
 
 const STEPS: usize = 20_000;
 
 #[test]
 fn session_and_rig_periods_never_allocate() {
     // The counter works: a Vec allocates once on the counting thread.
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
-    let v = std::hint::black_box(Vec::<u8>::with_capacity(8));
-    COUNTING.with(|c| c.set(false));
-    drop(v);
-    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed) - before, 1);
+    assert_eq!(
+        count(|| drop(std::hint::black_box(Vec::<u8>::with_capacity(8)))),
+        1
+    );
 
     let p = Params::start();
     let limits = Limits {
@@ -134,19 +98,17 @@ fn session_and_rig_periods_never_allocate() {
                 ..Faults::NONE
             },
         );
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
-        COUNTING.with(|c| c.set(true));
-        for k in 0..STEPS {
-            if k == STEPS - 200 {
-                bus.drop_next(drive, 5);
+        let n = count(|| {
+            for k in 0..STEPS {
+                if k == STEPS - 200 {
+                    bus.drop_next(drive, 5);
+                }
+                let r = step(&mut s);
+                if k < STEPS - 200 {
+                    assert_eq!(r.state, SafeState::Running);
+                }
             }
-            let r = step(&mut s);
-            if k < STEPS - 200 {
-                assert_eq!(r.state, SafeState::Running);
-            }
-        }
-        COUNTING.with(|c| c.set(false));
-        let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        });
         assert_eq!(s.supervisor().state(), SafeState::Disabled);
         report.push((if senso { "sensowheel" } else { "odrive" }, n));
     }
