@@ -288,77 +288,58 @@ flag_word!(
     8
 );
 
-/// Controller modes (`ControlMode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum ControlMode {
-    Voltage,
-    Torque,
-    Velocity,
-    Position,
+/// A CANSimple mode enumeration numbered from 0 in declaration order, with
+/// `ALL` (`$n` modes), `raw` and `from_raw`.
+macro_rules! numbered_modes {
+    ($(#[$doc:meta])* $name:ident[$n:literal] { $($mode:ident),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum $name {
+            $($mode),+
+        }
+
+        impl $name {
+            /// Every mode, in numeric order.
+            pub const ALL: [$name; $n] = [$($name::$mode),+];
+
+            /// The number on the wire.
+            #[must_use]
+            pub const fn raw(self) -> u32 {
+                self as u32
+            }
+
+            /// The mode for a number, if it is one.
+            #[must_use]
+            pub fn from_raw(raw: u32) -> Option<Self> {
+                Self::ALL.into_iter().find(|m| m.raw() == raw)
+            }
+        }
+    };
 }
 
-impl ControlMode {
-    /// Every mode, in numeric order.
-    pub const ALL: [ControlMode; 4] = [
-        ControlMode::Voltage,
-        ControlMode::Torque,
-        ControlMode::Velocity,
-        ControlMode::Position,
-    ];
-
-    /// The number on the wire.
-    #[must_use]
-    pub const fn raw(self) -> u32 {
-        self as u32
-    }
-
-    /// The mode for a number, if it is one.
-    #[must_use]
-    pub fn from_raw(raw: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.raw() == raw)
+numbered_modes! {
+    /// Controller modes (`ControlMode`).
+    ControlMode[4] {
+        Voltage,
+        Torque,
+        Velocity,
+        Position,
     }
 }
 
-/// Input modes (`InputMode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum InputMode {
-    Inactive,
-    Passthrough,
-    VelRamp,
-    PosFilter,
-    MixChannels,
-    TrapTraj,
-    TorqueRamp,
-    Mirror,
-    Tuning,
-}
-
-impl InputMode {
-    /// Every mode, in numeric order.
-    pub const ALL: [InputMode; 9] = [
-        InputMode::Inactive,
-        InputMode::Passthrough,
-        InputMode::VelRamp,
-        InputMode::PosFilter,
-        InputMode::MixChannels,
-        InputMode::TrapTraj,
-        InputMode::TorqueRamp,
-        InputMode::Mirror,
-        InputMode::Tuning,
-    ];
-
-    /// The number on the wire.
-    #[must_use]
-    pub const fn raw(self) -> u32 {
-        self as u32
-    }
-
-    /// The mode for a number, if it is one.
-    #[must_use]
-    pub fn from_raw(raw: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.raw() == raw)
+numbered_modes! {
+    /// Input modes (`InputMode`).
+    InputMode[9] {
+        Inactive,
+        Passthrough,
+        VelRamp,
+        PosFilter,
+        MixChannels,
+        TrapTraj,
+        TorqueRamp,
+        Mirror,
+        Tuning,
     }
 }
 

@@ -21,14 +21,10 @@ pub struct CsvLog {
 }
 
 impl CsvLog {
-    /// Create the file, write the metadata comments and the header.
-    pub fn create(
-        path: &Path,
-        channels: &[Channel],
-        metadata: &[(&str, String)],
-    ) -> Result<Self, LogError> {
-        Self::create_with(path, channels, metadata, LogOptions::default())
-    }
+    create_with_default_options!(
+        /// Create the file, write the metadata comments and the header.
+        &Path
+    );
 
     /// [`create`](Self::create) with options.
     pub fn create_with(
@@ -37,10 +33,7 @@ impl CsvLog {
         metadata: &[(&str, String)],
         options: LogOptions,
     ) -> Result<Self, LogError> {
-        let io = |source| LogError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
+        let io = LogError::io(path);
         let mut out = BufWriter::new(File::create(path).map_err(io)?);
         for (k, v) in metadata {
             for (i, line) in v.lines().enumerate() {
@@ -78,10 +71,7 @@ impl CsvLog {
                     line.push_str(&format!("{x:?}"));
                 }
             }
-            writeln!(self.out, "{line}").map_err(|source| LogError::Io {
-                path: self.path.clone(),
-                source,
-            })?;
+            writeln!(self.out, "{line}").map_err(LogError::io(&self.path))?;
         }
         Ok(())
     }
@@ -105,10 +95,7 @@ impl CsvLog {
     /// [`LogOptions::fsync`]). The row of the latest time stays in memory:
     /// more channels may still be written at that time.
     pub fn flush(&mut self) -> Result<(), LogError> {
-        let io = |source| LogError::Io {
-            path: self.path.clone(),
-            source,
-        };
+        let io = LogError::io(&self.path);
         self.out.flush().map_err(io)?;
         if self.fsync {
             self.out.get_ref().sync_data().map_err(io)?;

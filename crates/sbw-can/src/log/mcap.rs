@@ -82,10 +82,7 @@ pub struct McapLog {
 
 fn mcap_err(path: &Path, e: mcap::McapError) -> LogError {
     match e {
-        mcap::McapError::Io(source) => LogError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
+        mcap::McapError::Io(source) => LogError::io(path)(source),
         other => LogError::Mcap {
             path: path.to_path_buf(),
             message: other.to_string(),
@@ -94,15 +91,11 @@ fn mcap_err(path: &Path, e: mcap::McapError) -> LogError {
 }
 
 impl McapLog {
-    /// Create the file and declare the channels and metadata (with the
-    /// default [`LogOptions`]).
-    pub fn create(
-        path: &Path,
-        channels: &[Channel],
-        metadata: &[(&str, String)],
-    ) -> Result<Self, LogError> {
-        Self::create_with(path, channels, metadata, LogOptions::default())
-    }
+    create_with_default_options!(
+        /// Create the file and declare the channels and metadata (with the
+        /// default [`LogOptions`]).
+        &Path
+    );
 
     /// Create the file and declare the channels and metadata, then
     /// [`flush`](Self::flush) so that even a log killed at once has its
@@ -113,10 +106,7 @@ impl McapLog {
         metadata: &[(&str, String)],
         options: LogOptions,
     ) -> Result<Self, LogError> {
-        let file = File::create(path).map_err(|source| LogError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let file = File::create(path).map_err(LogError::io(path))?;
         let out = LogFile {
             out: BufWriter::new(file),
             pos: 0,
@@ -211,15 +201,10 @@ impl McapLog {
     pub fn finish(mut self) -> Result<(), LogError> {
         self.writer.finish().map_err(|e| mcap_err(&self.path, e))?;
         let LogFile { out, fsync, .. } = self.writer.into_inner();
-        let file = out.into_inner().map_err(|e| LogError::Io {
-            path: self.path.clone(),
-            source: e.into_error(),
-        })?;
+        let io = LogError::io(&self.path);
+        let file = out.into_inner().map_err(|e| io(e.into_error()))?;
         if fsync {
-            file.sync_all().map_err(|source| LogError::Io {
-                path: self.path.clone(),
-                source,
-            })?;
+            file.sync_all().map_err(io)?;
         }
         Ok(())
     }

@@ -28,6 +28,21 @@
 //! log.finish().unwrap();
 //! ```
 
+/// `create`: `create_with` and the default [`LogOptions`], for each writer
+/// (`$path`: the type of the path argument).
+macro_rules! create_with_default_options {
+    ($(#[$doc:meta])* $path:ty) => {
+        $(#[$doc])*
+        pub fn create(
+            path: $path,
+            channels: &[Channel],
+            metadata: &[(&str, String)],
+        ) -> Result<Self, LogError> {
+            Self::create_with(path, channels, metadata, LogOptions::default())
+        }
+    };
+}
+
 pub mod candump;
 pub mod csv;
 pub mod guard;
@@ -148,6 +163,16 @@ impl std::error::Error for LogError {
     }
 }
 
+impl LogError {
+    /// The [`LogError::Io`] of an OS error on `path`.
+    pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> LogError + Copy + '_ {
+        move |source| LogError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
 /// How a log is written.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LogOptions {
@@ -166,16 +191,12 @@ pub enum Log {
 }
 
 impl Log {
-    /// Create `path` (`.mcap` or `.csv`) with the given channels and
-    /// metadata (stored as an MCAP metadata record named `sbw`, or as `#`
-    /// comment lines at the top of a CSV file).
-    pub fn create(
-        path: impl AsRef<Path>,
-        channels: &[Channel],
-        metadata: &[(&str, String)],
-    ) -> Result<Self, LogError> {
-        Self::create_with(path, channels, metadata, LogOptions::default())
-    }
+    create_with_default_options!(
+        /// Create `path` (`.mcap` or `.csv`) with the given channels and
+        /// metadata (stored as an MCAP metadata record named `sbw`, or as `#`
+        /// comment lines at the top of a CSV file).
+        impl AsRef<Path>
+    );
 
     /// [`create`](Self::create) with options.
     pub fn create_with(
