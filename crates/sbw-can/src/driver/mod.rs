@@ -54,6 +54,20 @@ use crate::clock::Clock;
 use crate::codec::EncodeError;
 use crate::CanFrame;
 
+/// The [`MotorDriver`] methods a driver answers from its [`Tracked`] field
+/// `tracked`.
+macro_rules! tracked_accessors {
+    () => {
+        fn feedback(&self) -> Option<Feedback> {
+            self.tracked.feedback
+        }
+
+        fn status(&self) -> DriveStatus {
+            self.tracked.status
+        }
+    };
+}
+
 pub mod odrive;
 pub mod sensowheel;
 
@@ -276,6 +290,88 @@ impl<D: MotorDriver + ?Sized> MotorDriver for Box<D> {
     }
     fn disable(&mut self, bus: &mut dyn CanBus) -> Result<(), DriveError> {
         (**self).disable(bus)
+    }
+}
+
+/// Where a driver's set-up stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Phase {
+    Down,
+    Up,
+    Enabled,
+    Disabled,
+}
+
+/// What every driver keeps about its drive, whatever the protocol: the
+/// set-up phase, the status as last reported and the last feedback sample
+/// with its sequence number.
+#[derive(Clone, Debug)]
+pub(crate) struct Tracked {
+    pub(crate) phase: Phase,
+    pub(crate) status: DriveStatus,
+    pub(crate) feedback: Option<Feedback>,
+    pub(crate) seq: u32,
+}
+
+impl Tracked {
+    /// Nothing heard from the drive yet.
+    pub(crate) const fn new() -> Self {
+        Tracked {
+            phase: Phase::Down,
+            status: DriveStatus::UNKNOWN,
+            feedback: None,
+            seq: 0,
+        }
+    }
+
+    /// The start of a bring-up: no feedback, sequence numbers from 1 again.
+    pub(crate) fn restart(&mut self) {
+        self.phase = Phase::Down;
+        self.feedback = None;
+        self.seq = 0;
+    }
+
+    /// [`DriveError::NotReady`] unless bring-up succeeded.
+    pub(crate) fn check_up(&self, node: &'static str) -> Result<(), DriveError> {
+        if self.phase != Phase::Up {
+            return Err(DriveError::NotReady { node });
+        }
+        Ok(())
+    }
+
+    /// A status report at `now`: the drive's own `fault` if it has one,
+    /// else [`DriveFault::LeftOn`] if it is enabled and `state` is not on.
+    pub(crate) fn report(&mut self, state: PowerState, fault: Option<DriveFault>, now: Duration) {
+        let fault = if fault.is_some() {
+            fault
+        } else if self.phase == Phase::Enabled && state != PowerState::On {
+            Some(DriveFault::LeftOn { now: state })
+        } else {
+            None
+        };
+        self.status = DriveStatus {
+            state,
+            fault,
+            updated_at: Some(now),
+        };
+    }
+
+    /// A feedback sample received at `at`, numbered after the last.
+    pub(crate) fn sample(
+        &mut self,
+        theta_mot: f64,
+        omega_mot: f64,
+        m_mot: Option<f64>,
+        at: Duration,
+    ) {
+        self.seq = self.seq.wrapping_add(1);
+        self.feedback = Some(Feedback {
+            theta_mot,
+            omega_mot,
+            m_mot,
+            at,
+            seq: self.seq,
+        });
     }
 }
 

@@ -27,7 +27,8 @@ use core::f64::consts::TAU;
 use std::time::Duration;
 
 use super::{
-    wait_for, DriveError, DriveFault, DriveKind, DriveStatus, Feedback, MotorDriver, PowerState,
+    wait_for, DriveError, DriveFault, DriveKind, DriveStatus, Feedback, MotorDriver, Phase,
+    PowerState, Tracked,
 };
 use crate::bus::CanBus;
 use crate::clock::Clock;
@@ -69,23 +70,12 @@ impl ODriveConfig {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Phase {
-    Down,
-    Up,
-    Enabled,
-    Disabled,
-}
-
 /// The ODrive driver; see the [module docs](self).
 #[derive(Clone, Debug)]
 pub struct ODrive {
     cfg: ODriveConfig,
-    phase: Phase,
-    status: DriveStatus,
+    tracked: Tracked,
     last_heartbeat: Option<Heartbeat>,
-    feedback: Option<Feedback>,
-    seq: u32,
 }
 
 fn power_state(hb: &Heartbeat) -> PowerState {
@@ -104,11 +94,8 @@ impl ODrive {
     pub fn new(cfg: ODriveConfig) -> Self {
         ODrive {
             cfg,
-            phase: Phase::Down,
-            status: DriveStatus::UNKNOWN,
+            tracked: Tracked::new(),
             last_heartbeat: None,
-            feedback: None,
-            seq: 0,
         }
     }
 
@@ -127,18 +114,8 @@ impl ODrive {
     fn absorb_heartbeat(&mut self, hb: Heartbeat, now: Duration) {
         self.last_heartbeat = Some(hb);
         let state = power_state(&hb);
-        let fault = if !hb.axis_error.is_empty() {
-            Some(DriveFault::AxisErrors(hb.axis_error))
-        } else if self.phase == Phase::Enabled && state != PowerState::On {
-            Some(DriveFault::LeftOn { now: state })
-        } else {
-            None
-        };
-        self.status = DriveStatus {
-            state,
-            fault,
-            updated_at: Some(now),
-        };
+        let fault = (!hb.axis_error.is_empty()).then_some(DriveFault::AxisErrors(hb.axis_error));
+        self.tracked.report(state, fault, now);
     }
 
     /// Wait for the next heartbeat (any state) from our node.
@@ -206,7 +183,7 @@ impl ODrive {
             } else {
                 PowerState::Off
             },
-            last: self.status.state,
+            last: self.tracked.status.state,
             waited: self.cfg.answer_timeout,
         }
     }
@@ -232,9 +209,7 @@ impl MotorDriver for ODrive {
     /// naming the bits: clear them with the vendor's tools), IDLE, then
     /// torque control with passthrough input.
     fn bring_up(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
-        self.phase = Phase::Down;
-        self.feedback = None;
-        self.seq = 0;
+        self.tracked.restart();
         let hb = self.next_heartbeat(bus, clock)?;
         if !hb.axis_error.is_empty() {
             return Err(DriveError::DriveFault {
@@ -247,19 +222,17 @@ impl MotorDriver for ODrive {
             self.await_state(bus, clock, AxisState::Idle)?;
         }
         bus.send(&SetControllerMode::TORQUE_PASSTHROUGH.encode(self.cfg.node)?)?;
-        self.phase = Phase::Up;
+        self.tracked.phase = Phase::Up;
         Ok(())
     }
 
     fn enable(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
-        if self.phase != Phase::Up {
-            return Err(DriveError::NotReady { node: NODE });
-        }
+        self.tracked.check_up(NODE)?;
         bus.send(&self.torque_frame(0.0)?)?;
         bus.send(&self.axis_state_frame(AxisState::ClosedLoopControl)?)?;
         self.await_state(bus, clock, AxisState::ClosedLoopControl)?;
-        self.phase = Phase::Enabled;
-        self.status.fault = None;
+        self.tracked.phase = Phase::Enabled;
+        self.tracked.status.fault = None;
         Ok(())
     }
 
@@ -277,7 +250,7 @@ impl MotorDriver for ODrive {
         match command {
             cmd::HEARTBEAT => match Heartbeat::decode_frame(node, frame) {
                 Ok(hb) => self.absorb_heartbeat(hb, now),
-                Err(error) => self.status.fault = Some(DriveFault::BadFrame { id, error }),
+                Err(error) => self.tracked.status.fault = Some(DriveFault::BadFrame { id, error }),
             },
             cmd::GET_ENCODER_ESTIMATES if !frame.is_remote_frame() => {
                 let est = match EncoderEstimates::decode_frame(node, frame) {
@@ -291,19 +264,12 @@ impl MotorDriver for ODrive {
                         Some((f64::from(pos) * TAU, f64::from(vel) * TAU))
                     }
                     Err(error) => {
-                        self.status.fault = Some(DriveFault::BadFrame { id, error });
+                        self.tracked.status.fault = Some(DriveFault::BadFrame { id, error });
                         None
                     }
                 };
                 if let Some((theta, omega)) = est {
-                    self.seq = self.seq.wrapping_add(1);
-                    self.feedback = Some(Feedback {
-                        theta_mot: theta,
-                        omega_mot: omega,
-                        m_mot: None,
-                        at: now,
-                        seq: self.seq,
-                    });
+                    self.tracked.sample(theta, omega, None, now);
                 }
             }
             _ => {}
@@ -319,20 +285,14 @@ impl MotorDriver for ODrive {
         Ok(())
     }
 
-    fn feedback(&self) -> Option<Feedback> {
-        self.feedback
-    }
-
-    fn status(&self) -> DriveStatus {
-        self.status
-    }
+    tracked_accessors!();
 
     fn status_timeout(&self) -> Duration {
         self.cfg.heartbeat_timeout
     }
 
     fn disable(&mut self, bus: &mut dyn CanBus) -> Result<(), DriveError> {
-        self.phase = Phase::Disabled;
+        self.tracked.phase = Phase::Disabled;
         bus.send(&self.torque_frame(0.0)?)?;
         bus.send(&self.axis_state_frame(AxisState::Idle)?)?;
         Ok(())

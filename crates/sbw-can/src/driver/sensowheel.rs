@@ -22,7 +22,8 @@
 use std::time::Duration;
 
 use super::{
-    wait_for, DriveError, DriveFault, DriveKind, DriveStatus, Feedback, MotorDriver, PowerState,
+    wait_for, DriveError, DriveFault, DriveKind, DriveStatus, Feedback, MotorDriver, Phase,
+    PowerState, Tracked,
 };
 use crate::bus::CanBus;
 use crate::clock::Clock;
@@ -69,23 +70,12 @@ impl Default for SensoWheelConfig {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Phase {
-    Down,
-    Up,
-    Enabled,
-    Disabled,
-}
-
 /// The SENSO-Wheel driver; see the [module docs](self).
 #[derive(Clone, Debug)]
 pub struct SensoWheel {
     cfg: SensoWheelConfig,
-    phase: Phase,
-    status: DriveStatus,
+    tracked: Tracked,
     last_raw: Option<Status>,
-    feedback: Option<Feedback>,
-    seq: u32,
     commands: u32,
 }
 
@@ -95,11 +85,8 @@ impl SensoWheel {
     pub fn new(cfg: SensoWheelConfig) -> Self {
         SensoWheel {
             cfg,
-            phase: Phase::Down,
-            status: DriveStatus::UNKNOWN,
+            tracked: Tracked::new(),
             last_raw: None,
-            feedback: None,
-            seq: 0,
             commands: 0,
         }
     }
@@ -128,7 +115,7 @@ impl SensoWheel {
     }
 
     fn goal(&self) -> Transition {
-        match self.phase {
+        match self.tracked.phase {
             Phase::Enabled => Transition::On,
             Phase::Up => Transition::Ready,
             Phase::Down | Phase::Disabled => Transition::Off,
@@ -147,16 +134,10 @@ impl SensoWheel {
             Some(DriveFault::SensoErrors(s.errors))
         } else if s.mode != Mode::Normal || s.can_watchdog_off {
             Some(DriveFault::WrongMode)
-        } else if self.phase == Phase::Enabled && state != PowerState::On {
-            Some(DriveFault::LeftOn { now: state })
         } else {
             None
         };
-        self.status = DriveStatus {
-            state,
-            fault,
-            updated_at: Some(now),
-        };
+        self.tracked.report(state, fault, now);
     }
 
     /// Send `t` and wait for the status frame that answers it.
@@ -224,7 +205,7 @@ impl SensoWheel {
                 DriveState::Ready => PowerState::Ready,
                 _ => PowerState::Off,
             },
-            last: self.status.state,
+            last: self.tracked.status.state,
             waited: self.cfg.answer_timeout * 4,
         })
     }
@@ -241,27 +222,23 @@ impl MotorDriver for SensoWheel {
     /// not clear on quit-error, or if the drive is not in normal mode with
     /// its watchdog armed.
     fn bring_up(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
-        self.phase = Phase::Down;
-        self.feedback = None;
-        self.seq = 0;
+        self.tracked.restart();
         // OFF is valid from every state but ERROR (which answers with its
         // error word): a safe first request that also reveals the state.
         self.drive_to(bus, clock, DriveState::Ready, Transition::Off)?;
-        self.phase = Phase::Up;
-        self.status.fault = None;
+        self.tracked.phase = Phase::Up;
+        self.tracked.status.fault = None;
         Ok(())
     }
 
     /// A zero command first (so the watchdog sees traffic before torque is
     /// on), then READY → ON.
     fn enable(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
-        if self.phase != Phase::Up {
-            return Err(DriveError::NotReady { node: NODE });
-        }
+        self.tracked.check_up(NODE)?;
         bus.send(&Command::ZERO.encode()?)?;
         self.drive_to(bus, clock, DriveState::On, Transition::On)?;
-        self.phase = Phase::Enabled;
-        self.status.fault = None;
+        self.tracked.phase = Phase::Enabled;
+        self.tracked.status.fault = None;
         self.commands = 0;
         Ok(())
     }
@@ -275,7 +252,7 @@ impl MotorDriver for SensoWheel {
             match Status::decode_frame(frame) {
                 Ok(s) => self.absorb_status(s, now),
                 Err(error) => {
-                    self.status.fault = Some(DriveFault::BadFrame {
+                    self.tracked.status.fault = Some(DriveFault::BadFrame {
                         id: STATUS_ID,
                         error,
                     });
@@ -283,19 +260,12 @@ impl MotorDriver for SensoWheel {
             }
         } else {
             match FeedbackFrame::decode_frame(frame) {
-                Ok(fb) => {
-                    self.seq = self.seq.wrapping_add(1);
-                    self.feedback = Some(Feedback {
-                        theta_mot: fb.position,
-                        omega_mot: fb.rate,
-                        // The drive reports its own torque τ; M_mot = −τ.
-                        m_mot: Some(-fb.torque),
-                        at: now,
-                        seq: self.seq,
-                    });
-                }
+                // The drive reports its own torque τ; M_mot = −τ.
+                Ok(fb) => self
+                    .tracked
+                    .sample(fb.position, fb.rate, Some(-fb.torque), now),
                 Err(error) => {
-                    self.status.fault = Some(DriveFault::BadFrame {
+                    self.tracked.status.fault = Some(DriveFault::BadFrame {
                         id: FEEDBACK_ID,
                         error,
                     });
@@ -321,20 +291,14 @@ impl MotorDriver for SensoWheel {
         Ok(())
     }
 
-    fn feedback(&self) -> Option<Feedback> {
-        self.feedback
-    }
-
-    fn status(&self) -> DriveStatus {
-        self.status
-    }
+    tracked_accessors!();
 
     fn status_timeout(&self) -> Duration {
         self.cfg.status_timeout
     }
 
     fn disable(&mut self, bus: &mut dyn CanBus) -> Result<(), DriveError> {
-        self.phase = Phase::Disabled;
+        self.tracked.phase = Phase::Disabled;
         bus.send(&Command::ZERO.encode()?)?;
         bus.send(&self.control(Transition::Off)?)?;
         Ok(())
