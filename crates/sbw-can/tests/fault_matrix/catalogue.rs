@@ -8,6 +8,7 @@ use sbw_can::codec::odrive::{cmd, AxisError};
 use sbw_can::codec::sensowheel::{ErrorFlags, STATUS_ID};
 use sbw_can::driver::{DriveFault, DriveKind};
 use sbw_can::e2e::E2eStatus;
+use sbw_can::hil::VirtualODrive;
 use sbw_can::supervisor::TripReason;
 use sbw_core::control::Signal;
 
@@ -139,9 +140,36 @@ fn feedback_only(b: &mut Bench) -> (VirtualBus, NodeIndex) {
     node_of(b, Sender::Drive)
 }
 
+/// Repeat the next frame of a node once.
+fn duplicate_one((bus, i): (VirtualBus, NodeIndex)) {
+    bus.duplicate_next(i, 1);
+}
+
+/// Delay every frame of `s` by `delay`.
+fn set_delay(b: &mut Bench, s: Sender, delay: Duration) {
+    set_faults(
+        b,
+        s,
+        Faults {
+            delay,
+            ..Faults::NONE
+        },
+    );
+}
+
 fn drop_feedback(b: &mut Bench, n: u32) {
     let (bus, i) = feedback_only(b);
     bus.drop_next(i, n);
+}
+
+fn drop_sensor(b: &mut Bench, n: u32) {
+    let (bus, i) = node_of(b, Sender::Sensor);
+    bus.drop_next(i, n);
+}
+
+/// The simulated drive of an ODrive bench.
+fn virtual_odrive(b: &mut Bench) -> &mut VirtualODrive {
+    b.hil().rig_mut().odrive_mut().unwrap()
 }
 
 fn set_status_drop(b: &mut Bench, p: f64) {
@@ -193,47 +221,38 @@ pub fn catalogue() -> Vec<Fault> {
     use DriveKind::{ODrive as OD, SensoWheel as SW};
     let mut v = Vec::new();
 
-    // Lost frames.
-    for n in [1u32, 3, 10, 100] {
-        let f = if n == 1 {
-            Fault::new(
-                "1 lost feedback frame",
-                "tolerated (held one period)",
-                Expect::Tolerated,
-            )
-        } else {
-            Fault::new(
-                format!("{n} lost feedback frames"),
-                "FeedbackTimeout",
-                Expect::Trips {
-                    reason: feedback_timeout,
-                    bound_ms: 2,
-                },
-            )
-        };
-        v.push(f.inject(move |b| drop_feedback(b, n)));
-    }
-    for n in [1u32, 3, 10, 100] {
-        let f = if n == 1 {
-            Fault::new(
-                "1 lost torque-sensor frame",
-                "tolerated (held two periods: the next counter jumped)",
-                Expect::Tolerated,
-            )
-        } else {
-            Fault::new(
-                format!("{n} lost torque-sensor frames"),
-                "TorqueSensor NODATA",
-                Expect::Trips {
-                    reason: sensor_nodata,
-                    bound_ms: 2,
-                },
-            )
-        };
-        v.push(f.inject(move |b| {
-            let (bus, i) = node_of(b, Sender::Sensor);
-            bus.drop_next(i, n);
-        }));
+    // Lost frames: one is held over, more trip the timeout.
+    for (what, held, trip, reason, lose) in [
+        (
+            "feedback",
+            "tolerated (held one period)",
+            "FeedbackTimeout",
+            feedback_timeout as fn(&TripReason) -> bool,
+            drop_feedback as fn(&mut Bench, u32),
+        ),
+        (
+            "torque-sensor",
+            "tolerated (held two periods: the next counter jumped)",
+            "TorqueSensor NODATA",
+            sensor_nodata,
+            drop_sensor,
+        ),
+    ] {
+        for n in [1u32, 3, 10, 100] {
+            let f = if n == 1 {
+                Fault::new(format!("1 lost {what} frame"), held, Expect::Tolerated)
+            } else {
+                Fault::new(
+                    format!("{n} lost {what} frames"),
+                    trip,
+                    Expect::Trips {
+                        reason,
+                        bound_ms: 2,
+                    },
+                )
+            };
+            v.push(f.inject(move |b| lose(b, n)));
+        }
     }
 
     // Corruption and repetition.
@@ -265,10 +284,7 @@ pub fn catalogue() -> Vec<Fault> {
             "tolerated (a fresh sample in the period)",
             Expect::Tolerated,
         )
-        .inject(|b| {
-            let (bus, i) = node_of(b, Sender::Sensor);
-            bus.duplicate_next(i, 1);
-        }),
+        .inject(|b| duplicate_one(node_of(b, Sender::Sensor))),
     );
     v.push(
         Fault::new(
@@ -276,10 +292,7 @@ pub fn catalogue() -> Vec<Fault> {
             "tolerated (the same sample twice)",
             Expect::Tolerated,
         )
-        .inject(|b| {
-            let (bus, i) = feedback_only(b);
-            bus.duplicate_next(i, 1);
-        }),
+        .inject(|b| duplicate_one(feedback_only(b))),
     );
     v.push(
         Fault::new(
@@ -388,17 +401,8 @@ pub fn catalogue() -> Vec<Fault> {
                 ),
             };
             v.push(
-                f.inject(move |b| {
-                    set_faults(
-                        b,
-                        sender,
-                        Faults {
-                            delay,
-                            ..Faults::NONE
-                        },
-                    )
-                })
-                .restore(move |b| set_faults(b, sender, Faults::NONE)),
+                f.inject(move |b| set_delay(b, sender, delay))
+                    .restore(move |b| set_faults(b, sender, Faults::NONE)),
             );
         }
     }
@@ -425,16 +429,7 @@ pub fn catalogue() -> Vec<Fault> {
         };
         v.push(
             f.late(d)
-                .inject(move |b| {
-                    set_faults(
-                        b,
-                        Sender::Host,
-                        Faults {
-                            delay,
-                            ..Faults::NONE
-                        },
-                    )
-                })
+                .inject(move |b| set_delay(b, Sender::Host, delay))
                 .restore(move |b| set_faults(b, Sender::Host, Faults::NONE)),
         );
     }
@@ -531,13 +526,7 @@ pub fn catalogue() -> Vec<Fault> {
             },
         )
         .only(OD)
-        .inject(|b| {
-            b.hil()
-                .rig_mut()
-                .odrive_mut()
-                .unwrap()
-                .inject_error(AxisError::MOTOR_FAILED)
-        }),
+        .inject(|b| virtual_odrive(b).inject_error(AxisError::MOTOR_FAILED)),
     );
     v.push(
         Fault::new(
@@ -549,13 +538,7 @@ pub fn catalogue() -> Vec<Fault> {
             },
         )
         .only(OD)
-        .inject(|b| {
-            b.hil()
-                .rig_mut()
-                .odrive_mut()
-                .unwrap()
-                .inject_nan_estimates(1)
-        }),
+        .inject(|b| virtual_odrive(b).inject_nan_estimates(1)),
     );
     v
 }
