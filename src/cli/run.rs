@@ -119,15 +119,28 @@ pub struct RunArgs {
     /// flush then waits for the disk, on the logging thread).
     #[arg(long)]
     fsync: bool,
+    #[command(flatten)]
+    source: ParamSource,
+    /// Seed of the virtual rig's driver and sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Where the parameters of `sbw run` and `sbw virtual-wheel` come from.
+#[derive(Args)]
+struct ParamSource {
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
     /// Built-in preset (default `chugh2018`).
     #[arg(long)]
     preset: Option<String>,
-    /// Seed of the virtual rig's driver and sensor noise.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+}
+
+impl ParamSource {
+    fn load(&self) -> Result<Params, Error> {
+        load_params(self.params.as_deref(), self.preset.as_deref())
+    }
 }
 
 /// The bus a run uses.
@@ -453,7 +466,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     }
     let flush = flush_interval(args.flush_interval_ms)?;
     let bus = parse_bus(&args.bus)?;
-    let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
+    let p = args.source.load()?;
     let kind = args.controller;
     let periods = (args.duration / p.ts).round() as u64;
     let meta = [
@@ -633,12 +646,8 @@ pub struct VirtualWheelArgs {
     /// Run time [s].
     #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     duration: f64,
-    /// Parameter file (TOML).
-    #[arg(long)]
-    params: Option<PathBuf>,
-    /// Built-in preset (default `chugh2018`).
-    #[arg(long)]
-    preset: Option<String>,
+    #[command(flatten)]
+    source: ParamSource,
     /// Seed of the driver and sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -652,7 +661,7 @@ pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
     let BusSpec::SocketCan(iface) = parse_bus(&args.bus)? else {
         return Err("--bus: `sbw virtual-wheel` runs on socketcan:IFACE (the virtual bus is in-process: use `sbw run --bus virtual`)".into());
     };
-    let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
+    let p = args.source.load()?;
     let open = |what: &str| {
         SocketCanBus::open(&iface)
             .map_err(|e| format!("socketcan:{iface} ({what}): cannot open: {e}"))
