@@ -32,11 +32,10 @@
 //! ```
 
 use core::f64::consts::TAU;
-use core::fmt;
 
 use embedded_can::{Frame, StandardId};
 
-use super::{check, le_f32, le_u32, standard_data, DecodeError, EncodeError};
+use super::{check, le_f32, le_u32, DecodeError, EncodeError};
 use crate::CanFrame;
 
 /// Every CANSimple message of the vendor DBC has DLC 8.
@@ -275,24 +274,6 @@ impl AxisError {
         (Self::UNKNOWN_POSITION, "unknown position"),
     ];
 
-    /// The raw word.
-    #[must_use]
-    pub const fn bits(self) -> u32 {
-        self.0
-    }
-
-    /// No bit set.
-    #[must_use]
-    pub const fn is_empty(self) -> bool {
-        self.0 == 0
-    }
-
-    /// All bits of `other` are set.
-    #[must_use]
-    pub const fn contains(self, other: AxisError) -> bool {
-        self.0 & other.0 == other.0
-    }
-
     /// The set bits that have no name here.
     #[must_use]
     pub fn unknown(self) -> u32 {
@@ -301,103 +282,64 @@ impl AxisError {
     }
 }
 
-/// `motor failed | watchdog timer expired | 0x00000002`, or `none`.
-impl fmt::Display for AxisError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.is_empty() {
-            return f.write_str("none");
+flag_word!(
+    /// `motor failed | watchdog timer expired | 0x00000002`, or `none`.
+    AxisError(u32),
+    8
+);
+
+/// A CANSimple mode enumeration numbered from 0 in declaration order, with
+/// `ALL` (`$n` modes), `raw` and `from_raw`.
+macro_rules! numbered_modes {
+    ($(#[$doc:meta])* $name:ident[$n:literal] { $($mode:ident),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(missing_docs)]
+        pub enum $name {
+            $($mode),+
         }
-        let mut sep = "";
-        for (flag, name) in Self::NAMED {
-            if self.contains(flag) {
-                write!(f, "{sep}{name}")?;
-                sep = " | ";
+
+        impl $name {
+            /// Every mode, in numeric order.
+            pub const ALL: [$name; $n] = [$($name::$mode),+];
+
+            /// The number on the wire.
+            #[must_use]
+            pub const fn raw(self) -> u32 {
+                self as u32
+            }
+
+            /// The mode for a number, if it is one.
+            #[must_use]
+            pub fn from_raw(raw: u32) -> Option<Self> {
+                Self::ALL.into_iter().find(|m| m.raw() == raw)
             }
         }
-        if self.unknown() != 0 {
-            write!(f, "{sep}0x{:08X}", self.unknown())?;
-        }
-        Ok(())
+    };
+}
+
+numbered_modes! {
+    /// Controller modes (`ControlMode`).
+    ControlMode[4] {
+        Voltage,
+        Torque,
+        Velocity,
+        Position,
     }
 }
 
-impl fmt::Debug for AxisError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "AxisError(0x{:08X}: {self})", self.0)
-    }
-}
-
-/// Controller modes (`ControlMode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum ControlMode {
-    Voltage,
-    Torque,
-    Velocity,
-    Position,
-}
-
-impl ControlMode {
-    /// Every mode, in numeric order.
-    pub const ALL: [ControlMode; 4] = [
-        ControlMode::Voltage,
-        ControlMode::Torque,
-        ControlMode::Velocity,
-        ControlMode::Position,
-    ];
-
-    /// The number on the wire.
-    #[must_use]
-    pub const fn raw(self) -> u32 {
-        self as u32
-    }
-
-    /// The mode for a number, if it is one.
-    #[must_use]
-    pub fn from_raw(raw: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.raw() == raw)
-    }
-}
-
-/// Input modes (`InputMode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[allow(missing_docs)]
-pub enum InputMode {
-    Inactive,
-    Passthrough,
-    VelRamp,
-    PosFilter,
-    MixChannels,
-    TrapTraj,
-    TorqueRamp,
-    Mirror,
-    Tuning,
-}
-
-impl InputMode {
-    /// Every mode, in numeric order.
-    pub const ALL: [InputMode; 9] = [
-        InputMode::Inactive,
-        InputMode::Passthrough,
-        InputMode::VelRamp,
-        InputMode::PosFilter,
-        InputMode::MixChannels,
-        InputMode::TrapTraj,
-        InputMode::TorqueRamp,
-        InputMode::Mirror,
-        InputMode::Tuning,
-    ];
-
-    /// The number on the wire.
-    #[must_use]
-    pub const fn raw(self) -> u32 {
-        self as u32
-    }
-
-    /// The mode for a number, if it is one.
-    #[must_use]
-    pub fn from_raw(raw: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.raw() == raw)
+numbered_modes! {
+    /// Input modes (`InputMode`).
+    InputMode[9] {
+        Inactive,
+        Passthrough,
+        VelRamp,
+        PosFilter,
+        MixChannels,
+        TrapTraj,
+        TorqueRamp,
+        Mirror,
+        Tuning,
     }
 }
 
@@ -437,11 +379,7 @@ impl Heartbeat {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x07, host → drive: request an axis state.
@@ -479,11 +417,7 @@ impl SetAxisState {
         }
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x0B, host → drive: control and input mode.
@@ -529,11 +463,7 @@ impl SetControllerMode {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x09, drive → host: position and velocity estimates.
@@ -571,11 +501,7 @@ impl EncoderEstimates {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 /// Cmd 0x0E, host → drive: torque setpoint.
@@ -604,11 +530,7 @@ impl SetInputTorque {
         })
     }
 
-    /// [`decode`](Self::decode) any standard data frame.
-    pub fn decode_frame<F: Frame>(node: NodeId, frame: &F) -> Result<Self, DecodeError> {
-        let (id, data) = standard_data(frame)?;
-        Self::decode(node, id, data)
-    }
+    decode_frame!(node: NodeId);
 }
 
 #[cfg(test)]
