@@ -60,11 +60,10 @@
 //! assert!(u.abs() < 1e-3);
 //! ```
 
-use super::controller::Controller;
 use super::error::ControlError;
 use super::limits::Limits;
-use super::measurement::{Measurement, Signals};
-use super::stage::{Pi, Stage};
+use super::measurement::Measurement;
+use super::stage::{pi_controller, Pi, Stage};
 use super::tracking::{Filters, Inputs, Tracking};
 use crate::filter::{BiquadCoeffs, Section, Svf};
 use crate::params::Params;
@@ -160,55 +159,14 @@ impl<T: Real> PositionControl<T> {
     }
 }
 
-impl<T: Real> Controller<T> for PositionControl<T> {
-    #[inline]
-    fn step(&mut self, m: &Measurement<T>) -> T {
-        if let Some(u) = self.stage.guard(m) {
-            return u;
-        }
-        let x = self.filters.step(m);
-        // After a switch the proportional and integral parts fade the error
-        // the law had at that moment in; the derivative term acts on the
-        // true error (a constant offset has no derivative, its decay a
-        // small one).
-        self.pi.step(&mut self.stage, x.error, x.derivative)
-    }
-
-    fn reset(&mut self) {
-        self.filters.reset();
-        self.pi.reset();
-        self.stage.reset();
-    }
-
-    fn track(&mut self, m: &Measurement<T>) {
-        self.filters.track(&self.stage, m);
-    }
-
-    fn signals(&self) -> Signals<T> {
-        self.filters.signals(&self.stage, self.pi.integral())
-    }
-
-    fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        let Some(x) = self.filters.prepare(&mut self.stage, m, m_mot) else {
-            return;
-        };
-        // i + d = M_mot: the integrator carries what the derivative term
-        // does not (all of it decays as the offset for the default
-        // K_i,θ = 0).
-        let held = self.stage.command() - x.derivative;
-        self.pi.load(&mut self.stage, x.error, held);
-    }
-}
+pi_controller!(PositionControl);
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{Haptic, Kind};
-    use crate::excitation::Excitation;
+    use crate::control::tests::holding_2nm;
+    use crate::control::{Controller, Kind};
     use crate::filter::Df2t;
-    use crate::plant::Config;
-    use crate::sensor::Sensors;
-    use crate::sim::{ClosedLoop, Law, Options};
 
     #[test]
     fn reference_angle_is_g_ref_of_the_torque_and_the_sign_restores() {
@@ -236,16 +194,7 @@ mod tests {
         for ki in [0.0, 100.0] {
             let mut p = Params::start();
             p.gains.position.ki = ki;
-            let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Position).unwrap();
-            let o = Options {
-                sensors: Sensors::ideal(),
-                ..Options::default()
-            };
-            let hold = Excitation::Step {
-                amplitude: 2.0,
-                t0: 0.0,
-            };
-            let mut cl = ClosedLoop::new(&p, Config::Rigid, Law::Haptic(h), hold, 0, o).unwrap();
+            let mut cl = holding_2nm(&p, Kind::Position);
             let last = (0..10_000).map(|_| cl.step()).last().unwrap();
             let (th, u) = (last.theta_mot, last.m_mot);
             let kp = p.gains.position.kp;

@@ -10,6 +10,9 @@
 //!   integrator's conditional-integration anti-windup, and the control
 //!   error that a bumpless switch fades in (`e_off`).
 //!
+//! - [`pi_controller!`]: the [`Controller`](super::Controller) of a
+//!   feedback law, the same for torque and position control.
+//!
 //! Both are plain `Copy` state with `#[inline]` steps, so a controller's
 //! `step` compiles to straight-line code (the benches in `benches/core.rs`
 //! measure it). The filters in front of each law, and their tracking for
@@ -180,3 +183,54 @@ impl<T: Real> Pi<T> {
         self.e_offset.reset();
     }
 }
+
+/// `impl Controller for $name` of a feedback law: a struct `$name<T>` with
+/// the fields `filters` ([`Tracking`](super::tracking::Tracking)), `pi`
+/// ([`Pi`]) and `stage` ([`Stage`]). One period is the fault guard, the
+/// filters, then the PI part with the filtered-derivative term of the
+/// inputs as its `extra` (0 for torque control).
+macro_rules! pi_controller {
+    ($name:ident) => {
+        impl<T: $crate::Real> $crate::control::Controller<T> for $name<T> {
+            #[inline]
+            fn step(&mut self, m: &$crate::control::Measurement<T>) -> T {
+                if let Some(u) = self.stage.guard(m) {
+                    return u;
+                }
+                let x = self.filters.step(m);
+                // After a switch the proportional and integral parts fade the
+                // error the law had at that moment in; the derivative term acts
+                // on the true error (a constant offset has no derivative, its
+                // decay a small one).
+                self.pi.step(&mut self.stage, x.error, x.derivative)
+            }
+
+            fn reset(&mut self) {
+                self.filters.reset();
+                self.pi.reset();
+                self.stage.reset();
+            }
+
+            fn track(&mut self, m: &$crate::control::Measurement<T>) {
+                self.filters.track(&self.stage, m);
+            }
+
+            fn signals(&self) -> $crate::control::Signals<T> {
+                self.filters.signals(&self.stage, self.pi.integral())
+            }
+
+            fn prepare_switch(&mut self, m: &$crate::control::Measurement<T>, m_mot: T) {
+                let Some(x) = self.filters.prepare(&mut self.stage, m, m_mot) else {
+                    return;
+                };
+                // i + d = M_mot: the integrator carries what the derivative
+                // term does not — the whole handed-over command for torque
+                // control (d = 0); for position control with the default
+                // K_i,θ = 0 all of it decays as the offset.
+                let held = self.stage.command() - x.derivative;
+                self.pi.load(&mut self.stage, x.error, held);
+            }
+        }
+    };
+}
+pub(crate) use pi_controller;

@@ -37,7 +37,7 @@ fn periods(s: f64) -> usize {
 
 /// How the driver acts on the wheel in these tests.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Drive {
+pub(super) enum Drive {
     /// Arm impedance (4) driven by `θ_s,req`.
     Impedance,
     /// Arm rigidly on the wheel, exogenous `M_arm`.
@@ -82,7 +82,7 @@ fn rel_rms(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `kind` in `T` with limits `l` against the plant, ideal sensors.
-fn closed_loop<T: Real>(
+pub(super) fn closed_loop<T: Real>(
     p: &Params,
     l: &Limits,
     kind: Kind,
@@ -96,6 +96,16 @@ fn closed_loop<T: Real>(
         ..Options::default()
     };
     ClosedLoop::new(p, drive.config(), Law::Haptic(h), ex, 0, o).unwrap()
+}
+
+/// `kind` (f64, default limits) with the arm rigidly on the wheel, holding
+/// 2 Nm from `t = 0`.
+pub(super) fn holding_2nm(p: &Params, kind: Kind) -> ClosedLoop<f64> {
+    let hold = Excitation::Step {
+        amplitude: 2.0,
+        t0: 0.0,
+    };
+    closed_loop(p, &Limits::default(), kind, Drive::Rigid, hold)
 }
 
 /// Run `n` periods; `each(k, loop)` before each (switch, inject, script).

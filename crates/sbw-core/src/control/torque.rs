@@ -57,11 +57,9 @@
 //! assert!((u1 - (-0.5 - 110.0 * 1e-3 * 0.5)).abs() < 1e-12);
 //! ```
 
-use super::controller::Controller;
 use super::error::ControlError;
 use super::limits::Limits;
-use super::measurement::{Measurement, Signals};
-use super::stage::{Pi, Stage};
+use super::stage::{pi_controller, Pi, Stage};
 use super::tracking::{TorqueReference, Tracking};
 use crate::params::Params;
 use crate::reference::Reference;
@@ -94,50 +92,15 @@ impl<T: Real> TorqueControl<T> {
     }
 }
 
-impl<T: Real> Controller<T> for TorqueControl<T> {
-    #[inline]
-    fn step(&mut self, m: &Measurement<T>) -> T {
-        if let Some(u) = self.stage.guard(m) {
-            return u;
-        }
-        // (13): too little torsion-bar torque (M_tb < M_tb,ref) → e > 0 →
-        // more motor torque, which by (2) loads the torsion bar.
-        let e = self.filters.step(m).error;
-        self.pi.step(&mut self.stage, e, T::zero())
-    }
-
-    fn reset(&mut self) {
-        self.filters.reset();
-        self.pi.reset();
-        self.stage.reset();
-    }
-
-    fn track(&mut self, m: &Measurement<T>) {
-        self.filters.track(&self.stage, m);
-    }
-
-    fn signals(&self) -> Signals<T> {
-        self.filters.signals(&self.stage, self.pi.integral())
-    }
-
-    fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
-        let Some(x) = self.filters.prepare(&mut self.stage, m, m_mot) else {
-            return;
-        };
-        // The integrator takes the whole handed-over command.
-        let held = self.stage.command();
-        self.pi.load(&mut self.stage, x.error, held);
-    }
-}
+// (13): too little torsion-bar torque (M_tb < M_tb,ref) → e > 0 → more
+// motor torque, which by (2) loads the torsion bar.
+pi_controller!(TorqueControl);
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{Haptic, Kind};
-    use crate::excitation::Excitation;
-    use crate::plant::Config;
-    use crate::sensor::Sensors;
-    use crate::sim::{ClosedLoop, Law, Options};
+    use crate::control::tests::holding_2nm;
+    use crate::control::{Controller, Kind, Measurement};
 
     #[test]
     fn sign_more_torque_when_the_bar_carries_too_little() {
@@ -154,16 +117,7 @@ mod tests {
         // Rigid arm holding 2 Nm (K_p,M = 0.7: see control::tests::stable_params).
         let mut p = Params::start();
         p.gains.torque.kp = 0.7;
-        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Torque).unwrap();
-        let o = Options {
-            sensors: Sensors::ideal(),
-            ..Options::default()
-        };
-        let hold = Excitation::Step {
-            amplitude: 2.0,
-            t0: 0.0,
-        };
-        let mut cl = ClosedLoop::new(&p, Config::Rigid, Law::Haptic(h), hold, 0, o).unwrap();
+        let mut cl = holding_2nm(&p, Kind::Torque);
         let last = (0..8000).map(|_| cl.step()).last().unwrap();
         let s = cl.haptic_mut().unwrap().signals();
         let (th, u) = (last.theta_mot, last.m_mot);
