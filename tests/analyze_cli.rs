@@ -1,24 +1,16 @@
 //! `sbw analyze`: the JSON schema of issue 4 §5, the sweeps, and the
 //! calibrated `chugh2018` preset (validates; every discrete loop stable).
 
-use std::process::Command;
+mod cli_support;
 
+use cli_support::output as sbw;
 use sbw::analysis::loops::{closed_loop, Loop, LoopSpec};
 use sbw::analysis::{Arm, Domain};
 use sbw::core::params::Params;
 use serde_json::Value;
 
-fn sbw(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sbw"))
-        .args(args)
-        .output()
-        .expect("run sbw")
-}
-
 fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("sbw-analyze-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    cli_support::scratch("analyze", name)
 }
 
 fn check_json(preset: &str) -> Value {

@@ -4,23 +4,16 @@
 //! every bad input gives one clear `error:` line, a non-zero exit code and
 //! no panic.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod cli_support;
 
+use std::path::{Path, PathBuf};
+
+use cli_support::output as sbw;
 use sbw::core::params::Params;
 use serde_json::Value;
 
-fn sbw(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sbw"))
-        .args(args)
-        .output()
-        .expect("run sbw")
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sbw-identify-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    cli_support::scratch("identify", name)
 }
 
 fn s(p: &Path) -> &str {

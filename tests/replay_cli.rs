@@ -2,27 +2,17 @@
 //! accounts for every frame, the CSV holds the decoded values, malformed
 //! lines stop it with their line number.
 
+mod cli_support;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
+use cli_support::run as sbw;
 use sbw::can::codec::odrive::{EncoderEstimates, NodeId, SetInputTorque};
 use sbw::can::codec::sensowheel::{Command as SwCommand, Feedback};
 use sbw::can::codec::torque_sensor::{TorqueSample, TorqueSensorConfig, TorqueSensorSender};
 use sbw::can::log::candump::{CandumpWriter, Direction};
 use sbw::can::CanFrame;
-
-fn sbw(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sbw"))
-        .args(args)
-        .output()
-        .expect("run sbw");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("sbw-replay-{}", std::process::id()));

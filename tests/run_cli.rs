@@ -2,24 +2,12 @@
 //! virtual bus against the virtual SENSO-Wheel and ODrive, its MCAP log,
 //! and clear errors for bad arguments and missing interfaces.
 
-use std::process::Command;
+mod cli_support;
 
-fn sbw(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sbw"))
-        .args(args)
-        .output()
-        .expect("run sbw");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use cli_support::run as sbw;
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("sbw-run-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    cli_support::scratch("run", name)
 }
 
 /// Every controller over the virtual bus, both drives: the run completes

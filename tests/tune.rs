@@ -20,7 +20,7 @@ use sbw::analysis::margins::loop_margins;
 use sbw::analysis::tune::{self, Kd2Rule, Outcome, PositionStructure, Request, TuneError};
 use sbw::analysis::{Arm, Domain};
 use sbw::core::control::Kind;
-use sbw::core::params::{Params, ReferenceParams};
+use sbw::core::params::{Params, ReferenceParams, PRESETS};
 
 fn inner(c: Controller) -> Loop {
     c.inner_loop()
@@ -135,10 +135,8 @@ fn tuned(p: &Params, req: &Request, what: &str) -> Params {
 
 #[test]
 fn presets_continuous_and_discrete() {
-    for (name, p) in [
-        ("start", Params::start()),
-        ("chugh2018", Params::chugh2018()),
-    ] {
+    for name in PRESETS {
+        let p = Params::preset(name).unwrap();
         for req in [
             Request::paper(Controller::Torque),
             Request::paper(Controller::Position),

@@ -2,21 +2,13 @@
 //! (`sbw tune --out t.toml`, then `sbw analyze --params t.toml --json`
 //! shows the requested phase margin and bandwidth).
 
-use std::process::Command;
+mod cli_support;
 
+use cli_support::output as sbw;
 use serde_json::Value;
 
-fn sbw(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sbw"))
-        .args(args)
-        .output()
-        .expect("run sbw")
-}
-
 fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("sbw-tune-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    cli_support::scratch("tune", name)
 }
 
 fn json(o: &std::process::Output) -> Value {
