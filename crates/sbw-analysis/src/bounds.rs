@@ -501,6 +501,24 @@ mod tests {
         0.5 * (a + b)
     }
 
+    /// The stability boundary of `stable` in `[lo, hi]` is `want` to 1e-9
+    /// (relative).
+    fn assert_boundary<F: FnMut(f64) -> bool>(
+        want: f64,
+        lo: f64,
+        hi: f64,
+        stable: F,
+        what: impl core::fmt::Display,
+    ) {
+        let got = boundary(stable, lo, hi);
+        assert!((got - want).abs() <= 1e-9 * want, "{what}: {got} vs {want}");
+    }
+
+    /// Whether the model built without error is stable.
+    fn stable(model: Result<Lti, AnalysisError>) -> bool {
+        model.unwrap().is_stable().unwrap()
+    }
+
     #[test]
     fn bound_36_is_exact_for_the_stiff_bar_model() {
         let p = Params::start();
@@ -513,19 +531,12 @@ mod tests {
                 let want = ki_theta_upper(&q, arm);
                 let j_sys = j_w(&q, arm) + q.plant.j_mot;
                 let b_sys = q.plant.b_s + q.plant.b_mot;
-                let got = boundary(
-                    |ki| {
-                        stiff_position_loop(j_sys, b_sys, kp, ki, kd, kd2)
-                            .unwrap()
-                            .is_stable()
-                            .unwrap()
-                    },
+                assert_boundary(
+                    want,
                     1e-3 * want,
                     1e3 * want,
-                );
-                assert!(
-                    (got - want).abs() <= 1e-9 * want,
-                    "{arm} {kp} {kd}: {got} vs {want}"
+                    |ki| stable(stiff_position_loop(j_sys, b_sys, kp, ki, kd, kd2)),
+                    format_args!("{arm} {kp} {kd}"),
                 );
             }
         }
@@ -540,19 +551,12 @@ mod tests {
                 let want = omega_in_lower(&p, arm).unwrap();
                 let (jw, cr) = (j_w(&p, arm), p.reference.c_ref());
                 // Unstable below the bound, stable above.
-                let got = boundary(
-                    |w| {
-                        stiff_torque_outer_loop(jw, bs, cr, w)
-                            .unwrap()
-                            .is_stable()
-                            .unwrap()
-                    },
+                assert_boundary(
+                    want,
                     1e-3 * want,
                     1e3 * want,
-                );
-                assert!(
-                    (got - want).abs() <= 1e-9 * want,
-                    "{bs} {arm}: {got} vs {want}"
+                    |w| stable(stiff_torque_outer_loop(jw, bs, cr, w)),
+                    format_args!("{bs} {arm}"),
                 );
             }
         }
@@ -576,10 +580,14 @@ mod tests {
             assert_eq!(roots.len(), 2, "{arm}");
             let (jw, jr) = (j_w(&q, arm), q.reference.j_ref());
             let st = |kd: f64| {
-                inertial_reference_loop(jw, jm, q.plant.c_tb, q.plant.k_tb, jr, kd)
-                    .unwrap()
-                    .is_stable()
-                    .unwrap()
+                stable(inertial_reference_loop(
+                    jw,
+                    jm,
+                    q.plant.c_tb,
+                    q.plant.k_tb,
+                    jr,
+                    kd,
+                ))
             };
             let mid = (roots[0] * roots[1]).sqrt();
             assert!(st(0.5 * roots[0]) && !st(mid) && st(2.0 * roots[1]));
@@ -587,8 +595,7 @@ mod tests {
                 .iter()
                 .zip([(0.5 * roots[0], mid), (mid, 2.0 * roots[1])])
             {
-                let got = boundary(st, lo, hi);
-                assert!((got - r).abs() <= 1e-9 * r, "{arm}: {got} vs {r}");
+                assert_boundary(*r, lo, hi, st, arm);
             }
         }
         // With the start reference J_ref ≫ J_mot it holds for every K_d > 0.
@@ -602,18 +609,16 @@ mod tests {
             // The exact value is the full model's boundary (eigenvalues).
             let exact = ki_m_routh_hurwitz(&p, arm).unwrap();
             let spec = LoopSpec::new(Loop::InM, arm, Domain::Continuous, 0);
-            let got = boundary(
+            assert_boundary(
+                exact,
+                1e-2 * exact,
+                1e2 * exact,
                 |ki| {
                     let mut q = p;
                     q.gains.torque.ki = ki;
                     loop_stable(&q, &spec).unwrap()
                 },
-                1e-2 * exact,
-                1e2 * exact,
-            );
-            assert!(
-                (got - exact).abs() <= 1e-9 * exact,
-                "{arm}: {got} vs {exact}"
+                arm,
             );
             // And it tends to (21) as the bar stiffens.
             let mut q = p;

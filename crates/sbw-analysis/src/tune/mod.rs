@@ -300,14 +300,13 @@ mod tests {
 #[cfg(test)]
 mod probe {
     use super::*;
+    use sbw_core::params::PRESETS;
 
     #[test]
     #[ignore]
     fn probe_presets() {
-        for (name, p) in [
-            ("start", Params::start()),
-            ("chugh2018", Params::chugh2018()),
-        ] {
+        for name in PRESETS {
+            let p = Params::preset(name).unwrap();
             for req in [
                 Request::paper(Controller::Torque),
                 Request::paper(Controller::Position),
