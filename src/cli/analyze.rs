@@ -180,6 +180,21 @@ pub(super) fn loop_table(loops: &[LoopMargins], arm_labels: Option<&[String]>) -
     s
 }
 
+/// The bandwidth table's rows: controller, arm, and the continuous,
+/// discrete d0 and discrete d1 bandwidths \[Hz\] of `bws` (three entries a
+/// row, in that order).
+fn bandwidth_rows(bws: &[Bw]) -> impl Iterator<Item = [String; 5]> + '_ {
+    bws.chunks(3).map(|c| {
+        [
+            c[0].0.name().to_string(),
+            c[0].1.name().to_string(),
+            opt(c[0].4, 2),
+            opt(c[1].4, 2),
+            opt(c[2].4, 2),
+        ]
+    })
+}
+
 fn rest_of_text(mut s: String, bws: &[Bw], targets: &[Target]) -> String {
     let _ = writeln!(
         s,
@@ -190,16 +205,8 @@ fn rest_of_text(mut s: String, bws: &[Bw], targets: &[Target]) -> String {
         "{:<9} {:<6} {:>11} {:>11} {:>11}",
         "controller", "arm", "continuous", "discrete d0", "discrete d1"
     );
-    for chunk in bws.chunks(3) {
-        let _ = writeln!(
-            s,
-            "{:<9} {:<6} {:>11} {:>11} {:>11}",
-            chunk[0].0.name(),
-            chunk[0].1.name(),
-            opt(chunk[0].4, 2),
-            opt(chunk[1].4, 2),
-            opt(chunk[2].4, 2)
-        );
+    for [c, a, bw0, bw1, bw2] in bandwidth_rows(bws) {
+        let _ = writeln!(s, "{c:<9} {a:<6} {bw0:>11} {bw1:>11} {bw2:>11}");
     }
     let _ = writeln!(s, "\nReproduction (continuous design)");
     for t in targets {
@@ -503,16 +510,8 @@ fn markdown(
         s,
         "| controller | arm | continuous | discrete d0 | discrete d1 |\n|---|---|---|---|---|"
     );
-    for c in bws.chunks(3) {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} |",
-            c[0].0.name(),
-            c[0].1.name(),
-            opt(c[0].4, 2),
-            opt(c[1].4, 2),
-            opt(c[2].4, 2)
-        );
+    for [c, a, bw0, bw1, bw2] in bandwidth_rows(bws) {
+        let _ = writeln!(s, "| {c} | {a} | {bw0} | {bw1} | {bw2} |");
     }
     s
 }

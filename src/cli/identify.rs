@@ -556,22 +556,19 @@ fn text(plan: &Plan, id: &Identified, log: &LogData, n: usize, p: Option<&Params
         "  coherence gate {} in {:.2}-{:.2} Hz: {} of {in_band} bins kept",
         plan.options.coherence_min, plan.options.f_min, plan.options.f_max, f.bins_used
     );
-    let _ = writeln!(
-        s,
-        "  J_mot = {:.5e} kg m^2   95 % CI [{:.5e}, {:.5e}] (+-{:.2} %)",
-        id.j_mot.value,
-        id.j_mot.ci95[0],
-        id.j_mot.ci95[1],
-        rel(&id.j_mot)
-    );
-    let _ = writeln!(
-        s,
-        "  b_mot = {:.5e} Nms/rad  95 % CI [{:.5e}, {:.5e}] (+-{:.2} %)",
-        id.b_mot.value,
-        id.b_mot.ci95[0],
-        id.b_mot.ci95[1],
-        rel(&id.b_mot)
-    );
+    for (name, unit, e) in [
+        ("J_mot", "kg m^2", &id.j_mot),
+        ("b_mot", "Nms/rad", &id.b_mot),
+    ] {
+        let _ = writeln!(
+            s,
+            "  {name} = {:.5e} {unit:<8} 95 % CI [{:.5e}, {:.5e}] (+-{:.2} %)",
+            e.value,
+            e.ci95[0],
+            e.ci95[1],
+            rel(e)
+        );
+    }
     let _ = writeln!(
         s,
         "  fit residuals: RMS gain {:.3} dB, RMS phase {:.3} deg; sigma^2 {:.3e}, {} Gauss-Newton iterations, t95 {:.3} (nu {:.0})",
