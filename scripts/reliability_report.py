@@ -55,36 +55,42 @@ def cell(s):
     return str(s).replace("|", "\\|").replace("\n", " ")
 
 
-def properties(out, data, title):
+def runs_table(out, data, title, intro, header, row):
+    """A `### title` section: `intro(data)`, then a table with the column headings `header` and the
+    cells `row(r)` of each run `r`; "Not run." without data."""
     out.append(f"### {title}\n")
     if data is None:
         out.append("Not run.\n")
         return
-    out.append(f"{data['steps_per_controller_and_type']:,} adversarial periods per controller and float type; "
-               "every command finite, within ±M_max and within the rate limit (plus one quantum) — asserted.\n")
-    out.append("| controller | type | periods | faults latched and reset | switches | max \\|M_mot\\| [Nm] | max \\|ΔM_mot\\| / rate step | time [s] |")
-    out.append("|---|---|---|---|---|---|---|---|")
+    out.append(intro(data))
+    out.append("| " + " | ".join(header) + " |")
+    out.append("|" + "---|" * len(header))
     for r in data["runs"]:
-        out.append(f"| {r['controller']} | {r['type']} | {r['steps']:,} | {r['faults']:,} | {r['switches']:,} | "
-                   f"{r['max_abs_nm']:.3f} | {r['max_rate_ratio']:.3f} | {r['seconds']:.1f} |")
+        out.append("| " + " | ".join(row(r)) + " |")
     out.append("")
+
+
+def properties(out, data, title):
+    runs_table(
+        out, data, title,
+        lambda d: f"{d['steps_per_controller_and_type']:,} adversarial periods per controller and float type; "
+                  "every command finite, within ±M_max and within the rate limit (plus one quantum) — asserted.\n",
+        ["controller", "type", "periods", "faults latched and reset", "switches", "max \\|M_mot\\| [Nm]",
+         "max \\|ΔM_mot\\| / rate step", "time [s]"],
+        lambda r: [r["controller"], r["type"], f"{r['steps']:,}", f"{r['faults']:,}", f"{r['switches']:,}",
+                   f"{r['max_abs_nm']:.3f}", f"{r['max_rate_ratio']:.3f}", f"{r['seconds']:.1f}"])
 
 
 def soak(out, data, title):
-    out.append(f"### {title}\n")
-    if data is None:
-        out.append("Not run.\n")
-        return
-    out.append(f"{data['seconds']:g} s of simulated time per controller (f32, rig sensors), hands on/off every 5 s, "
-               "then 10 s at rest; no fault, no non-finite value — asserted.\n")
-    out.append("| controller | periods | transitions | max \\|M_mot\\| [Nm] | max \\|integrator\\| [Nm] | "
-               "mean reference at rest | mean M_mot at rest [Nm] | dither \\|M_mot\\| at rest [Nm] | time [s] |")
-    out.append("|---|---|---|---|---|---|---|---|---|")
-    for r in data["runs"]:
-        out.append(f"| {r['controller']} | {r['periods']:,} | {r['transitions']} | {r['max_abs_nm']:.3f} | "
-                   f"{r['max_abs_integrator_nm']:.3f} | {r['rest_reference']:.2e} | {r['rest_command_nm']:.2e} | "
-                   f"{r['dither_command_nm']:.2e} | {r['seconds']:.1f} |")
-    out.append("")
+    runs_table(
+        out, data, title,
+        lambda d: f"{d['seconds']:g} s of simulated time per controller (f32, rig sensors), hands on/off every 5 s, "
+                  "then 10 s at rest; no fault, no non-finite value — asserted.\n",
+        ["controller", "periods", "transitions", "max \\|M_mot\\| [Nm]", "max \\|integrator\\| [Nm]",
+         "mean reference at rest", "mean M_mot at rest [Nm]", "dither \\|M_mot\\| at rest [Nm]", "time [s]"],
+        lambda r: [r["controller"], f"{r['periods']:,}", str(r["transitions"]), f"{r['max_abs_nm']:.3f}",
+                   f"{r['max_abs_integrator_nm']:.3f}", f"{r['rest_reference']:.2e}", f"{r['rest_command_nm']:.2e}",
+                   f"{r['dither_command_nm']:.2e}", f"{r['seconds']:.1f}"])
 
 
 def main():
