@@ -482,17 +482,23 @@ def case(p, name, arm, dom, d, label):
 def main():
     rng = np.random.default_rng(SEED)
     cases, skipped = [], 0
+
+    def keep(c, agree):
+        """Keep case `c` unless python-control disagrees with the dense grid (counted)."""
+        nonlocal skipped
+        if not agree:
+            print(f"warning: python-control margins disagree with the dense grid: {c['id']}",
+                  file=sys.stderr)
+            skipped += 1
+            return False
+        cases.append(c)
+        return True
+
     p = params_start()
     for name in LOOPS:
         for arm in ARMS:
             for dom, d in SETTINGS:
-                c, agree = case(p, name, arm, dom, d, f"start/{name}/{arm}/{dom}/{d}")
-                if not agree:
-                    print(f"warning: python-control margins disagree with the dense grid: {c['id']}",
-                          file=sys.stderr)
-                    skipped += 1
-                    continue
-                cases.append(c)
+                keep(*case(p, name, arm, dom, d, f"start/{name}/{arm}/{dom}/{d}"))
     kept, tries = 0, 0
     while kept < N_RANDOM:
         tries += 1
@@ -501,15 +507,8 @@ def main():
         arm = ARMS[int(rng.integers(2))]
         dom, d = SETTINGS[int(rng.integers(3))]
         c, agree = case(p, name, arm, dom, d, f"random{tries}/{name}/{arm}/{dom}/{d}")
-        if not c["stable"]:
-            continue
-        if not agree:
-            print(f"warning: python-control margins disagree with the dense grid: {c['id']}",
-                  file=sys.stderr)
-            skipped += 1
-            continue
-        cases.append(c)
-        kept += 1
+        if c["stable"] and keep(c, agree):
+            kept += 1
     OUT.mkdir(parents=True, exist_ok=True)
     doc = dict(
         generator="tests/data/gen_analysis.py",
