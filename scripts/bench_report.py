@@ -149,6 +149,8 @@ def firmware(build: bool) -> dict[str, Any] | None:
     period = {k: v for k, v in info["symbols"].items() if "control_period" in k}
     step = {k: v for k, v in info["symbols"].items() if "TorqueControl" in k and "step" in k}
     info["control_period"] = sum(period.values()) if period else None
+    supervised = [v for k, v in info["symbols"].items() if "supervised_period" in k]
+    info["supervised_period"] = sum(supervised) if supervised else None
     info["torque_step_symbols"] = step
     return info
 
@@ -349,7 +351,7 @@ def main() -> None:
         print(
             f"firmware ({FIRMWARE_TARGET}, release): .text {s.get('.text', 0)} B, "
             f".rodata {s.get('.rodata', 0)} B, .data {s.get('.data', 0)} B, .bss {s.get('.bss', 0)} B; "
-            f"control_period {fw['control_period']} B"
+            f"control_period {fw['control_period']} B; supervised_period {fw['supervised_period']} B"
         )
         return
 
@@ -413,7 +415,8 @@ def main() -> None:
             "",
             f"## Firmware example (`examples/firmware`, `{FIRMWARE_TARGET}`, release: opt-level s, fat LTO, panic=abort)",
             "",
-            "Builds the torque controller (f32) from the start parameters at start-up and steps it in a loop;",
+            "Builds the torque controller (f32) from the start parameters and the safety supervisor at start-up",
+            "and steps both in a loop (the torque sensor's E2E check, the supervisor, the controller);",
             "sizes from the ELF section headers:",
             "",
             "| section | bytes |",
@@ -422,6 +425,10 @@ def main() -> None:
         lines += [f"| `{k}` | {s[k]} |" for k in (".text", ".rodata", ".data", ".bss") if k in s]
         if fw["control_period"] is not None:
             lines.append(f"| `control_period` (one `TorqueControl::<f32>::step`, in `.text`) | {fw['control_period']} |")
+        if fw.get("supervised_period") is not None:
+            lines.append(
+                f"| `supervised_period` (E2E check, supervisor and the controller's period, in `.text`) | {fw['supervised_period']} |"
+            )
         lines.append(
             "\nMost of `.text` is start-up code: the `f64` design of the reference and the filters "
             "(bilinear transform, factoring, SVF mapping) in software double precision on a single-precision FPU."
