@@ -25,7 +25,7 @@ use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use sbw::analysis::sim::scenario::ControllerChoice;
 use sbw::analysis::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
-use sbw::can::bus::{CanBus, SocketCanBus, Tap, VirtualBus};
+use sbw::can::bus::{CanBus, Filter, SocketCanBus, Tap, VirtualBus};
 use sbw::can::clock::{Clock, RtClock, SimClock};
 use sbw::can::codec::odrive::NodeId;
 use sbw::can::codec::torque_sensor::TorqueSensorConfig;
@@ -544,7 +544,11 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         BusSpec::SocketCan(iface) => {
             let mut bus = SocketCanBus::open(&iface)
                 .map_err(|e| format!("socketcan:{iface}: cannot open: {e}"))?;
-            let _ = bus.set_filters(&[]);
+            // Receive every frame: the session sorts them by id and counts
+            // the ones it does not know. (An empty filter list is the
+            // kernel's drop-all, under which the host never sees the drive.)
+            bus.set_filters(&[Filter::ACCEPT_ALL])
+                .map_err(|e| format!("socketcan:{iface}: cannot set the receive filter: {e}"))?;
             let clock = RtClock::new();
             let h = Haptic::<f64>::try_new(&p, &Limits::default(), kind)?;
             let sensor = TorqueSensorConfig::DEFAULT;
