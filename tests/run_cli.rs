@@ -104,6 +104,28 @@ fn bad_arguments_and_missing_interfaces_are_clear_errors() {
             "socketcan:sbwnope0: cannot open",
         ),
         (
+            vec!["run", "--bring-up-timeout-ms", "0", "--duration", "1"],
+            "--bring-up-timeout-ms must be in 1..=60000 ms, got 0",
+        ),
+        (
+            vec!["run", "--feedback-timeout-periods", "0", "--duration", "1"],
+            "--feedback-timeout-periods must be in 1..=10000, got 0",
+        ),
+        (
+            vec!["run", "--max-rate", "-1", "--duration", "1"],
+            "--max-rate must be in (0, 10000] rad/s",
+        ),
+        (
+            vec![
+                "virtual-wheel",
+                "--bus",
+                "socketcan:vcan0",
+                "--watchdog-ms",
+                "0",
+            ],
+            "--watchdog-ms must be in 1..=60000 ms, got 0",
+        ),
+        (
             vec!["virtual-wheel", "--bus", "virtual"],
             "runs on socketcan:IFACE",
         ),

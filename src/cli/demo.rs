@@ -19,7 +19,7 @@ use clap::Args;
 use sbw::analysis::sim;
 use sbw::can::driver::DriveKind;
 
-use super::run::{hil_session, hil_trace, RIG_EXCITATION};
+use super::run::{hil_session, hil_trace, Timing, RIG_EXCITATION};
 use super::simulate::{build, run_loop, write_log};
 use super::{load_params, Error};
 use sbw::analysis::sim::scenario::{ControllerChoice, ExcitationKind, ExcitationSpec};
@@ -174,8 +174,15 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
             run_loop(&mut loop_, periods, name)
         } else {
             let kind = controller.kind().unwrap_or(Kind::Torque);
-            let (mut s, clock) =
-                hil_session(&p, kind, DriveKind::SensoWheel, 1, RIG_EXCITATION, 1)?;
+            let (mut s, clock) = hil_session(
+                &p,
+                kind,
+                DriveKind::SensoWheel,
+                1,
+                RIG_EXCITATION,
+                1,
+                &Timing::default(),
+            )?;
             let (trace, fault) = hil_trace(&mut s, &clock, periods);
             if let Some(f) = fault {
                 eprintln!("{name}: the supervisor latched a fault: {f}");

@@ -25,7 +25,7 @@ use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use sbw::analysis::sim::scenario::ControllerChoice;
 use sbw::analysis::sim::{self, Options, PlantState, Sample, CHANNELS, N_SIGNALS};
-use sbw::can::bus::{CanBus, Filter, SocketCanBus, Tap, VirtualBus};
+use sbw::can::bus::{CanBus, Census, Filter, SocketCanBus, Tap, VirtualBus};
 use sbw::can::clock::{Clock, RtClock, SimClock};
 use sbw::can::codec::odrive::NodeId;
 use sbw::can::codec::torque_sensor::TorqueSensorConfig;
@@ -34,7 +34,7 @@ use sbw::can::driver::{
 };
 use sbw::can::hil::{
     HilBus, PlantSim, PlantStart, Rig, RigSample, VirtualDrive, VirtualODrive, VirtualODriveConfig,
-    VirtualSensoWheel, VirtualTorqueSensor,
+    VirtualSensoWheel, VirtualSensoWheelConfig, VirtualTorqueSensor,
 };
 use sbw::can::log::thread::{Logger, LoggerConfig};
 use sbw::can::log::Channel;
@@ -121,9 +121,115 @@ pub struct RunArgs {
     fsync: bool,
     #[command(flatten)]
     source: ParamSource,
+    #[command(flatten)]
+    timing: Timing,
     /// Seed of the virtual rig's driver and sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+/// The time limits of bring-up and of the supervisor. The defaults are
+/// those of a real drive on a real bus; a slow bus (an emulated guest, a
+/// loaded machine) needs wider ones, and the run reports its timing
+/// (missed deadlines, the lateness histogram) so that the widening is
+/// visible, never hidden.
+#[derive(Args, Clone, Copy, Debug)]
+pub struct Timing {
+    /// How long bring-up looks for the drive [ms]: a drive still booting
+    /// when the host starts is normal on a bench. SENSO-Wheel: the first
+    /// request is repeated every answer timeout; ODrive: the first
+    /// heartbeat is awaited.
+    #[arg(long, value_name = "MS", default_value_t = 3000)]
+    bring_up_timeout_ms: u64,
+    /// How long each later set-up step waits for the drive's answer [ms]
+    /// (default: SENSO-Wheel 100, ODrive 300).
+    #[arg(long, value_name = "MS")]
+    answer_timeout_ms: Option<u64>,
+    /// How old the drive's last status (SENSO-Wheel 0x210, ODrive
+    /// heartbeat) may be before the link counts as lost [ms] (default:
+    /// SENSO-Wheel 35, ODrive 350).
+    #[arg(long, value_name = "MS")]
+    status_timeout_ms: Option<u64>,
+    /// Periods without fresh drive feedback before the supervisor trips.
+    #[arg(long, value_name = "N", default_value_t = SupervisorConfig::default().feedback_timeout_cycles)]
+    feedback_timeout_periods: u32,
+    /// Periods without a fresh torque-sensor sample before the supervisor
+    /// trips.
+    #[arg(long, value_name = "N", default_value_t = SupervisorConfig::default().sensor_timeout_cycles)]
+    sensor_timeout_periods: u32,
+    /// The fastest plausible motor rate [rad/s]: a larger angle step
+    /// between two periods is a glitch. A host that stalls reads a backlog
+    /// of feedback frames in a few periods, which looks faster than it was
+    /// (frames are timed when read); such a host needs a higher bound.
+    #[arg(
+        long,
+        value_name = "RAD_S",
+        default_value_t = SupervisorConfig::default().max_rate,
+        allow_negative_numbers = true
+    )]
+    max_rate: f64,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        let sup = SupervisorConfig::default();
+        Timing {
+            bring_up_timeout_ms: 3000,
+            answer_timeout_ms: None,
+            status_timeout_ms: None,
+            feedback_timeout_periods: sup.feedback_timeout_cycles,
+            sensor_timeout_periods: sup.sensor_timeout_cycles,
+            max_rate: sup.max_rate,
+        }
+    }
+}
+
+/// The longest time limit `sbw run` takes [ms] (one minute).
+const MAX_TIMING_MS: u64 = 60_000;
+
+impl Timing {
+    /// Check the limits (each in 1..=60000 ms, periods in 1..=10000, the
+    /// rate in (0, 10000] rad/s).
+    fn check(&self) -> Result<(), Error> {
+        let ms = [
+            ("--bring-up-timeout-ms", Some(self.bring_up_timeout_ms)),
+            ("--answer-timeout-ms", self.answer_timeout_ms),
+            ("--status-timeout-ms", self.status_timeout_ms),
+        ];
+        for (name, v) in ms {
+            if let Some(v) = v {
+                if !(1..=MAX_TIMING_MS).contains(&v) {
+                    return Err(format!("{name} must be in 1..={MAX_TIMING_MS} ms, got {v}").into());
+                }
+            }
+        }
+        for (name, v) in [
+            ("--feedback-timeout-periods", self.feedback_timeout_periods),
+            ("--sensor-timeout-periods", self.sensor_timeout_periods),
+        ] {
+            if !(1..=10_000).contains(&v) {
+                return Err(format!("{name} must be in 1..=10000, got {v}").into());
+            }
+        }
+        if !(self.max_rate.is_finite() && self.max_rate > 0.0 && self.max_rate <= 10_000.0) {
+            return Err(format!(
+                "--max-rate must be in (0, 10000] rad/s, got {}",
+                self.max_rate
+            )
+            .into());
+        }
+        Ok(())
+    }
+
+    /// The supervisor's settings with these limits.
+    fn supervisor(&self) -> SupervisorConfig {
+        SupervisorConfig {
+            feedback_timeout_cycles: self.feedback_timeout_periods,
+            sensor_timeout_cycles: self.sensor_timeout_periods,
+            max_rate: self.max_rate,
+            ..SupervisorConfig::default()
+        }
+    }
 }
 
 /// Where the parameters of `sbw run` and `sbw virtual-wheel` come from.
@@ -182,22 +288,62 @@ fn node(id: u8) -> Result<NodeId, Error> {
     NodeId::new(id).ok_or_else(|| format!("--node-id {id}: must be 0..=63").into())
 }
 
-/// The host's driver for `motor`.
-pub fn host_driver(motor: DriveKind, node_id: u8) -> Result<Box<dyn MotorDriver>, Error> {
+/// The host's driver for `motor`, with the time limits of `t`.
+pub fn host_driver(
+    motor: DriveKind,
+    node_id: u8,
+    t: &Timing,
+) -> Result<Box<dyn MotorDriver>, Error> {
+    let ms = Duration::from_millis;
     Ok(match motor {
-        DriveKind::SensoWheel => Box::new(SensoWheel::new(SensoWheelConfig::default())),
-        DriveKind::ODrive => Box::new(ODrive::new(ODriveConfig::new(node(node_id)?))),
+        DriveKind::SensoWheel => {
+            let mut c = SensoWheelConfig {
+                bring_up_timeout: ms(t.bring_up_timeout_ms),
+                ..SensoWheelConfig::default()
+            };
+            if let Some(a) = t.answer_timeout_ms {
+                c.answer_timeout = ms(a);
+            }
+            if let Some(st) = t.status_timeout_ms {
+                c.status_timeout = ms(st);
+            }
+            Box::new(SensoWheel::new(c))
+        }
+        DriveKind::ODrive => {
+            let mut c = ODriveConfig::new(node(node_id)?);
+            c.bring_up_timeout = ms(t.bring_up_timeout_ms);
+            if let Some(a) = t.answer_timeout_ms {
+                c.answer_timeout = ms(a);
+            }
+            if let Some(st) = t.status_timeout_ms {
+                c.heartbeat_timeout = ms(st);
+            }
+            Box::new(ODrive::new(c))
+        }
     })
 }
 
-/// The simulated drive for `motor`.
-pub fn virtual_drive(motor: DriveKind, node_id: u8) -> Result<VirtualDrive, Error> {
+/// The simulated drive for `motor`; `watchdog` replaces its CAN
+/// watchdog's default timeout.
+pub fn virtual_drive(
+    motor: DriveKind,
+    node_id: u8,
+    watchdog: Option<Duration>,
+) -> Result<VirtualDrive, Error> {
     Ok(match motor {
         DriveKind::SensoWheel => {
-            VirtualDrive::SensoWheel(VirtualSensoWheel::new(Default::default()))
+            let mut c = VirtualSensoWheelConfig::default();
+            if let Some(w) = watchdog {
+                c.watchdog_timeout = w;
+            }
+            VirtualDrive::SensoWheel(VirtualSensoWheel::new(c))
         }
         DriveKind::ODrive => {
-            VirtualDrive::ODrive(VirtualODrive::new(VirtualODriveConfig::new(node(node_id)?)))
+            let mut c = VirtualODriveConfig::new(node(node_id)?);
+            if watchdog.is_some() {
+                c.watchdog_timeout = watchdog;
+            }
+            VirtualDrive::ODrive(VirtualODrive::new(c))
         }
     })
 }
@@ -205,6 +351,10 @@ pub fn virtual_drive(motor: DriveKind, node_id: u8) -> Result<VirtualDrive, Erro
 /// A session on the virtual bus against the simulated rig, brought up and
 /// enabled (in simulated time).
 pub type HilSession = Session<Tap<HilBus, TAP_FRAMES>, Box<dyn MotorDriver>, Haptic<f64>>;
+
+/// Distinct identifiers a SocketCAN run counts by id (bring-up
+/// diagnosis, the run's summary); further ones are counted together.
+const CENSUS_IDS: usize = 32;
 
 /// Frames one period may send and receive that the log keeps (a period
 /// has a handful; more are counted as lost).
@@ -218,6 +368,7 @@ pub fn hil_session(
     node_id: u8,
     excitation: Excitation,
     seed: u64,
+    timing: &Timing,
 ) -> Result<(HilSession, SimClock), Error> {
     let clock = SimClock::new();
     let bus = VirtualBus::new(clock.clone(), seed);
@@ -226,16 +377,16 @@ pub fn hil_session(
     let hil = HilBus::new(
         &bus,
         plant,
-        virtual_drive(motor, node_id)?,
+        virtual_drive(motor, node_id, None)?,
         Some(sensor),
         PlantStart::OnEnable,
     )?;
     let h = Haptic::<f64>::try_new(p, &Limits::default(), kind)?;
     let mut s = Session::new(
         Tap::new(hil),
-        host_driver(motor, node_id)?,
+        host_driver(motor, node_id, timing)?,
         h,
-        SupervisorConfig::default(),
+        timing.supervisor(),
         Some(sensor),
     )?;
     s.start(&clock)?;
@@ -465,6 +616,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         return Err(format!("--duration must be in (0, 86400] s, got {}", args.duration).into());
     }
     let flush = flush_interval(args.flush_interval_ms)?;
+    args.timing.check()?;
     let bus = parse_bus(&args.bus)?;
     let p = args.source.load()?;
     let kind = args.controller;
@@ -498,6 +650,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 args.node_id,
                 RIG_EXCITATION,
                 args.seed,
+                &args.timing,
             )?;
             let t0 = s.bus().inner().rig().next_tick();
             {
@@ -546,22 +699,41 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 .map_err(|e| format!("socketcan:{iface}: cannot open: {e}"))?;
             // Receive every frame: the session sorts them by id and counts
             // the ones it does not know. (An empty filter list is the
-            // kernel's drop-all, under which the host never sees the drive.)
+            // kernel's drop-all, under which the host never sees the drive:
+            // the cause of the bring-up failures of issue 17.)
             bus.set_filters(&[Filter::ACCEPT_ALL])
                 .map_err(|e| format!("socketcan:{iface}: cannot set the receive filter: {e}"))?;
             let clock = RtClock::new();
             let h = Haptic::<f64>::try_new(&p, &Limits::default(), kind)?;
             let sensor = TorqueSensorConfig::DEFAULT;
             let mut s = Session::new(
-                Tap::<_, TAP_FRAMES>::new(bus),
-                host_driver(args.motor, args.node_id)?,
+                Tap::<_, TAP_FRAMES>::new(Census::<_, CENSUS_IDS>::new(bus)),
+                host_driver(args.motor, args.node_id, &args.timing)?,
                 h,
-                SupervisorConfig::default(),
+                args.timing.supervisor(),
                 Some(sensor),
             )?;
-            s.start(&clock)?;
+            let t_up = clock.now();
+            if let Err(e) = s.start(&clock) {
+                // What the interface carried meanwhile tells a filter, a
+                // wrong node id or a silent drive apart.
+                let seen = s.bus().inner();
+                return Err(format!(
+                    "socketcan:{iface}: {e}; received on {iface} in {} ms of bring-up: {seen}",
+                    (clock.now() - t_up).as_millis()
+                )
+                .into());
+            }
+            println!(
+                "socketcan:{iface}: {} up in {} ms ({})",
+                args.motor,
+                (clock.now() - t_up).as_millis(),
+                s.bus().inner()
+            );
             let _ = s.bus_mut().drain(|_, _| {});
+            s.bus_mut().inner_mut().clear();
             let t0 = clock.now();
+            let mut sent = 0u64;
             let summary = paced(periods, |_| {
                 let now = clock.now();
                 let r = s.tick(now);
@@ -574,6 +746,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     f64::NAN,
                     nan,
                 );
+                sent += u64::from(r.sent.is_some());
                 st.period(
                     &r,
                     &smp,
@@ -583,7 +756,15 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     false,
                 );
             })?;
+            let elapsed = (clock.now() - t0).as_secs_f64();
             println!("{summary}");
+            let counts = s.frame_counts();
+            println!(
+                "received {counts}; {:.0} frames/s in, {:.0} torque commands/s out",
+                counts.received as f64 / elapsed,
+                sent as f64 / elapsed
+            );
+            println!("received by id: {}", s.bus().inner());
             s.stop()?;
         }
     }
@@ -655,6 +836,11 @@ pub struct VirtualWheelArgs {
     /// Seed of the driver and sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The drive's CAN watchdog [ms]: command silence after which it
+    /// turns torque off with an error (default: SENSO-Wheel 10, ODrive
+    /// 200). A slow host (an emulated guest) needs more.
+    #[arg(long, value_name = "MS")]
+    watchdog_ms: Option<u64>,
 }
 
 /// Run `sbw virtual-wheel`.
@@ -665,6 +851,11 @@ pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
     let BusSpec::SocketCan(iface) = parse_bus(&args.bus)? else {
         return Err("--bus: `sbw virtual-wheel` runs on socketcan:IFACE (the virtual bus is in-process: use `sbw run --bus virtual`)".into());
     };
+    if let Some(w) = args.watchdog_ms {
+        if !(1..=MAX_TIMING_MS).contains(&w) {
+            return Err(format!("--watchdog-ms must be in 1..={MAX_TIMING_MS} ms, got {w}").into());
+        }
+    }
     let p = args.source.load()?;
     let open = |what: &str| {
         SocketCanBus::open(&iface)
@@ -682,7 +873,11 @@ pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
     let sensor = VirtualTorqueSensor::new(TorqueSensorConfig::DEFAULT)?;
     let mut rig = Rig::new(
         plant,
-        virtual_drive(args.motor, args.node_id)?,
+        virtual_drive(
+            args.motor,
+            args.node_id,
+            args.watchdog_ms.map(Duration::from_millis),
+        )?,
         drive_bus,
         Some((sensor, sensor_bus)),
         Duration::from_millis(1),

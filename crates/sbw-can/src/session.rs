@@ -60,6 +60,66 @@ impl core::fmt::Display for SessionError {
 
 impl std::error::Error for SessionError {}
 
+/// What a session received since it was built, by where each frame went.
+/// A frame for nobody is counted, not an error (a shared bus carries other
+/// nodes' traffic); a frame for the driver or the sensor that does not
+/// decode or fails E2E reaches the supervisor, which trips on it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameCounts {
+    /// Every frame read.
+    pub received: u64,
+    /// Taken by the motor driver (its ids, decodable or not).
+    pub driver: u64,
+    /// Torque-sensor frames classified `OK`.
+    pub sensor_ok: u64,
+    /// Torque-sensor frames classified `REPEATED` (same alive counter).
+    pub sensor_repeated: u64,
+    /// Torque-sensor frames classified `WRONGSEQUENCE` (counter jumped).
+    pub sensor_wrong_sequence: u64,
+    /// Torque-sensor frames classified `ERROR` (length, CRC, Data ID).
+    pub sensor_error: u64,
+    /// Frames for neither (another node's ids, unknown ids).
+    pub unknown: u64,
+    /// The last unknown frame's raw id.
+    pub last_unknown_id: Option<u32>,
+    /// Bus errors read (error frames, I/O errors).
+    pub bus_errors: u64,
+}
+
+impl FrameCounts {
+    fn sensor(&mut self, status: E2eStatus) {
+        match status {
+            E2eStatus::Ok => self.sensor_ok += 1,
+            E2eStatus::Repeated => self.sensor_repeated += 1,
+            E2eStatus::WrongSequence => self.sensor_wrong_sequence += 1,
+            E2eStatus::Error => self.sensor_error += 1,
+            E2eStatus::NoData => {}
+        }
+    }
+}
+
+impl core::fmt::Display for FrameCounts {
+    /// `N frames: driver a, sensor OK b / REPEATED c / WRONGSEQUENCE d /
+    /// ERROR e, unknown f (last 0x123), bus errors g`.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} frames: driver {}, sensor OK {} / REPEATED {} / WRONGSEQUENCE {} / ERROR {}, unknown {}",
+            self.received,
+            self.driver,
+            self.sensor_ok,
+            self.sensor_repeated,
+            self.sensor_wrong_sequence,
+            self.sensor_error,
+            self.unknown
+        )?;
+        if let Some(id) = self.last_unknown_id {
+            write!(f, " (last 0x{id:03X})")?;
+        }
+        write!(f, ", bus errors {}", self.bus_errors)
+    }
+}
+
 /// What happened in one period, for logging.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TickReport {
@@ -94,6 +154,7 @@ pub struct Session<B: CanBus, D: MotorDriver, C: Controller<f64>> {
     supervisor: Supervisor,
     sensor: Option<TorqueSensorReceiver>,
     running: bool,
+    counts: FrameCounts,
 }
 
 impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
@@ -117,6 +178,7 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
             supervisor: Supervisor::new(supervisor).map_err(SessionError::Supervisor)?,
             sensor,
             running: false,
+            counts: FrameCounts::default(),
         })
     }
 
@@ -212,18 +274,27 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
             match self.bus.try_receive() {
                 Ok(Some(f)) => {
                     frames += 1;
+                    self.counts.received += 1;
                     if self.driver.handle_frame(&f, now) {
+                        self.counts.driver += 1;
                         continue;
                     }
-                    if let (Some(rx), Some(id)) = (&mut self.sensor, sensor_id) {
-                        if !f.is_extended() && f.raw_id() == id {
-                            cycle.add(&rx.receive(Some(&f)));
+                    match (&mut self.sensor, sensor_id) {
+                        (Some(rx), Some(id)) if !f.is_extended() && f.raw_id() == id => {
+                            let r = rx.receive(Some(&f));
+                            self.counts.sensor(r.status);
+                            cycle.add(&r);
+                        }
+                        _ => {
+                            self.counts.unknown += 1;
+                            self.counts.last_unknown_id = Some(f.raw_id());
                         }
                     }
                 }
                 Ok(None) => break,
                 Err(e) if e.is_timeout() => break,
                 Err(e) => {
+                    self.counts.bus_errors += 1;
                     // Keep the most severe: a fatal error ends the reading.
                     if bus_error.is_none_or(|b| !b.is_fatal()) {
                         bus_error = Some(e);
@@ -304,6 +375,12 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
             fault: self.supervisor.fault(),
             frames,
         }
+    }
+
+    /// What the session received since it was built ([`FrameCounts`]).
+    #[must_use]
+    pub fn frame_counts(&self) -> FrameCounts {
+        self.counts
     }
 
     /// Is the loop commanding the drive (started, not yet disabled)?

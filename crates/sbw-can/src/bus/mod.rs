@@ -7,6 +7,7 @@
 //! | [`Filter`] | an acceptance filter with SocketCAN's `id`/`mask` semantics |
 //! | [`VirtualBus`] | in-process, deterministic, simulated time, injectable faults |
 //! | `SocketCanBus` | Linux SocketCAN (`socketcan` feature) |
+//! | [`Tap`], [`Census`] | wrappers: record every frame for the log; count received frames by id |
 //!
 //! Error frames are not frames to the caller: a receive that meets one
 //! returns it as `Err` ([`BusError::from_error_frame`]), the way
@@ -35,12 +36,14 @@ use embedded_can::Frame;
 pub use crate::status::BusFaultOf;
 use crate::CanFrame;
 
+pub mod census;
 mod error_frame;
 #[cfg(all(feature = "socketcan", target_os = "linux"))]
 pub mod socketcan;
 pub mod tap;
 pub mod virtual_bus;
 
+pub use census::Census;
 #[cfg(all(feature = "socketcan", target_os = "linux"))]
 pub use socketcan::SocketCanBus;
 pub use tap::Tap;

@@ -42,7 +42,9 @@
 //! let err = drive.bring_up(&mut host, &clock).unwrap_err();
 //! assert!(matches!(err, DriveError::NoAnswer { .. }));
 //! assert!(err.to_string().contains("0x210"), "{err}");
-//! assert_eq!(clock.now(), SensoWheelConfig::default().answer_timeout);
+//! // The request was repeated every answer timeout for the bring-up timeout.
+//! assert_eq!(clock.now(), SensoWheelConfig::default().bring_up_timeout);
+//! assert!(err.to_string().contains("(30 requests)"), "{err}");
 //! # let _ = Duration::ZERO;
 //! ```
 
@@ -141,6 +143,9 @@ pub enum DriveError {
         node_id: Option<u8>,
         /// How long we waited.
         waited: Duration,
+        /// How many requests were sent meanwhile (0: the protocol's answer
+        /// is cyclic, nothing was asked).
+        requests: u32,
     },
     /// The drive answered, but not with the state asked for in time.
     StateTimeout {
@@ -180,12 +185,18 @@ impl fmt::Display for DriveError {
                 node,
                 node_id,
                 waited,
+                requests,
             } => {
                 write!(f, "{node}")?;
                 if let Some(n) = node_id {
                     write!(f, " (node {n})")?;
                 }
-                write!(f, " did not answer within {} ms", waited.as_millis())
+                write!(f, " did not answer within {} ms", waited.as_millis())?;
+                match requests {
+                    0 => Ok(()),
+                    1 => f.write_str(" (1 request)"),
+                    n => write!(f, " ({n} requests)"),
+                }
             }
             DriveError::StateTimeout {
                 node,

@@ -48,6 +48,10 @@ pub struct ODriveConfig {
     /// How long bring-up and enable wait for a heartbeat (default 300 ms:
     /// three of the firmware's default 100 ms heartbeats).
     pub answer_timeout: Duration,
+    /// How long bring-up waits for the node's first heartbeat (default
+    /// 3 s): a drive still booting when the host starts is normal on a
+    /// bench. The heartbeat is cyclic, so nothing is re-sent meanwhile.
+    pub bring_up_timeout: Duration,
     /// The link counts as lost when no heartbeat came for this long
     /// (default 350 ms).
     pub heartbeat_timeout: Duration,
@@ -64,6 +68,7 @@ impl ODriveConfig {
         ODriveConfig {
             node,
             answer_timeout: Duration::from_millis(300),
+            bring_up_timeout: Duration::from_secs(3),
             heartbeat_timeout: Duration::from_millis(350),
             request_estimates: false,
         }
@@ -118,14 +123,16 @@ impl ODrive {
         self.tracked.report(state, fault, now);
     }
 
-    /// Wait for the next heartbeat (any state) from our node.
+    /// Wait at most `timeout` for the next heartbeat (any state) from our
+    /// node.
     fn next_heartbeat(
         &mut self,
         bus: &mut dyn CanBus,
         clock: &dyn Clock,
+        timeout: Duration,
     ) -> Result<Heartbeat, DriveError> {
         let node = self.cfg.node;
-        let got = wait_for(bus, clock, self.cfg.answer_timeout, |f, _| {
+        let got = wait_for(bus, clock, timeout, |f, _| {
             (f.raw_id() == u32::from(node.can_id(cmd::HEARTBEAT)))
                 .then(|| Heartbeat::decode_frame(node, f).ok())
                 .flatten()
@@ -138,7 +145,8 @@ impl ODrive {
             None => Err(DriveError::NoAnswer {
                 node: "ODrive heartbeat",
                 node_id: Some(node.get()),
-                waited: self.cfg.answer_timeout,
+                waited: timeout,
+                requests: 0,
             }),
         }
     }
@@ -153,7 +161,7 @@ impl ODrive {
     ) -> Result<(), DriveError> {
         let deadline = clock.now().saturating_add(self.cfg.answer_timeout);
         loop {
-            let hb = match self.next_heartbeat(bus, clock) {
+            let hb = match self.next_heartbeat(bus, clock, self.cfg.answer_timeout) {
                 Ok(hb) => hb,
                 Err(DriveError::NoAnswer { .. }) if self.last_heartbeat.is_some() => {
                     return Err(self.state_timeout(want))
@@ -204,13 +212,14 @@ impl MotorDriver for ODrive {
         DriveKind::ODrive
     }
 
-    /// Heartbeat within the answer timeout ([`DriveError::NoAnswer`] with
-    /// the node id otherwise), no axis error ([`DriveError::DriveFault`]
+    /// Heartbeat within the bring-up timeout ([`DriveError::NoAnswer`]
+    /// with the node id otherwise), no axis error ([`DriveError::DriveFault`]
     /// naming the bits: clear them with the vendor's tools), IDLE, then
     /// torque control with passthrough input.
     fn bring_up(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
         self.tracked.restart();
-        let hb = self.next_heartbeat(bus, clock)?;
+        let timeout = self.cfg.bring_up_timeout.max(self.cfg.answer_timeout);
+        let hb = self.next_heartbeat(bus, clock, timeout)?;
         if !hb.axis_error.is_empty() {
             return Err(DriveError::DriveFault {
                 node: NODE,

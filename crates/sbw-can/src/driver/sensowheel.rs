@@ -41,6 +41,12 @@ pub struct SensoWheelConfig {
     /// How long bring-up and enable wait for each status answer (default
     /// 100 ms).
     pub answer_timeout: Duration,
+    /// How long bring-up looks for the drive at all (default 3 s): the
+    /// first request is sent again every `answer_timeout` until an answer
+    /// comes or this passes. A drive that is still booting when the host
+    /// starts is normal on a bench; one that never answers is
+    /// [`DriveError::NoAnswer`] after this long.
+    pub bring_up_timeout: Duration,
     /// Send the control frame (status poll) every this many commands
     /// (default 10: a status every 10 ms at 1 kHz).
     pub control_every: u32,
@@ -61,6 +67,7 @@ impl Default for SensoWheelConfig {
     fn default() -> Self {
         SensoWheelConfig {
             answer_timeout: Duration::from_millis(100),
+            bring_up_timeout: Duration::from_secs(3),
             control_every: 10,
             status_timeout: Duration::from_millis(35),
             end_stop: 450f64.to_radians(),
@@ -140,29 +147,46 @@ impl SensoWheel {
         self.tracked.report(state, fault, now);
     }
 
-    /// Send `t` and wait for the status frame that answers it.
+    /// Send `t` and wait for the status frame that answers it; with
+    /// `search`, send it again every answer timeout until the bring-up
+    /// timeout (the drive may still be booting, or have missed the frame).
     fn request(
         &mut self,
         bus: &mut dyn CanBus,
         clock: &dyn Clock,
         t: Transition,
+        search: bool,
     ) -> Result<Status, DriveError> {
-        bus.send(&self.control(t)?)?;
-        let got = wait_for(bus, clock, self.cfg.answer_timeout, |f, _| {
-            (f.raw_id() == u32::from(STATUS_ID))
-                .then(|| Status::decode_frame(f).ok())
-                .flatten()
-        })?;
-        match got {
-            Some(s) => {
-                self.absorb_status(s, clock.now());
-                Ok(s)
+        let frame = self.control(t)?;
+        let total = if search {
+            self.cfg.bring_up_timeout.max(self.cfg.answer_timeout)
+        } else {
+            self.cfg.answer_timeout
+        };
+        let t0 = clock.now();
+        let mut requests = 0u32;
+        loop {
+            let waited = clock.now().saturating_sub(t0);
+            if waited >= total {
+                return Err(DriveError::NoAnswer {
+                    node: "SENSO-Wheel status 0x210",
+                    node_id: None,
+                    waited,
+                    requests,
+                });
             }
-            None => Err(DriveError::NoAnswer {
-                node: "SENSO-Wheel status 0x210",
-                node_id: None,
-                waited: self.cfg.answer_timeout,
-            }),
+            bus.send(&frame)?;
+            requests += 1;
+            let wait = self.cfg.answer_timeout.min(total - waited);
+            let got = wait_for(bus, clock, wait, |f, _| {
+                (f.raw_id() == u32::from(STATUS_ID) && !f.is_extended())
+                    .then(|| Status::decode_frame(f).ok())
+                    .flatten()
+            })?;
+            if let Some(s) = got {
+                self.absorb_status(s, clock.now());
+                return Ok(s);
+            }
         }
     }
 
@@ -173,8 +197,9 @@ impl SensoWheel {
         clock: &dyn Clock,
         goal: DriveState,
         first: Transition,
+        search: bool,
     ) -> Result<(), DriveError> {
-        let mut s = self.request(bus, clock, first)?;
+        let mut s = self.request(bus, clock, first, search)?;
         let mut quit_sent = false;
         // At most: quit-error, READY, ON, and one spare answer.
         for _ in 0..4 {
@@ -194,7 +219,7 @@ impl SensoWheel {
                 None => return Ok(()),
                 Some(t) => {
                     quit_sent |= t == Transition::QuitError;
-                    s = self.request(bus, clock, t)?;
+                    s = self.request(bus, clock, t, false)?;
                 }
             }
         }
@@ -216,8 +241,10 @@ impl MotorDriver for SensoWheel {
         DriveKind::SensoWheel
     }
 
-    /// OFF (to learn the state), quit a latched error once, then READY.
-    /// Fails with [`DriveError::NoAnswer`] if no 0x210 comes, with
+    /// OFF (to learn the state; repeated every answer timeout until the
+    /// drive answers, at most the bring-up timeout), quit a latched error
+    /// once, then READY. Fails with [`DriveError::NoAnswer`] if no 0x210
+    /// comes, with
     /// [`DriveError::DriveFault`] naming the error bits if an error does
     /// not clear on quit-error, or if the drive is not in normal mode with
     /// its watchdog armed.
@@ -225,7 +252,7 @@ impl MotorDriver for SensoWheel {
         self.tracked.restart();
         // OFF is valid from every state but ERROR (which answers with its
         // error word): a safe first request that also reveals the state.
-        self.drive_to(bus, clock, DriveState::Ready, Transition::Off)?;
+        self.drive_to(bus, clock, DriveState::Ready, Transition::Off, true)?;
         self.tracked.phase = Phase::Up;
         self.tracked.status.fault = None;
         Ok(())
@@ -236,7 +263,7 @@ impl MotorDriver for SensoWheel {
     fn enable(&mut self, bus: &mut dyn CanBus, clock: &dyn Clock) -> Result<(), DriveError> {
         self.tracked.check_up(NODE)?;
         bus.send(&Command::ZERO.encode()?)?;
-        self.drive_to(bus, clock, DriveState::On, Transition::On)?;
+        self.drive_to(bus, clock, DriveState::On, Transition::On, false)?;
         self.tracked.phase = Phase::Enabled;
         self.tracked.status.fault = None;
         self.commands = 0;

@@ -61,9 +61,12 @@ fn bring_up_rows() -> String {
     for (d, bound) in [
         (
             DriveKind::SensoWheel,
-            SensoWheelConfig::default().answer_timeout,
+            SensoWheelConfig::default().bring_up_timeout,
         ),
-        (DriveKind::ODrive, ODriveConfig::new(node()).answer_timeout),
+        (
+            DriveKind::ODrive,
+            ODriveConfig::new(node()).bring_up_timeout,
+        ),
     ] {
         let mut b = Bench::build(d, Moment::Steady);
         match b.hil().rig_mut().drive_mut() {
@@ -105,7 +108,7 @@ fn bring_up_rows() -> String {
         };
         let _ = writeln!(
             md,
-            "| drive never answers bring-up | {d} | NoAnswer naming the node; never enabled | = {} ms (answer timeout) | {detected} | {result} |",
+            "| drive never answers bring-up | {d} | NoAnswer naming the node; never enabled | = {} ms (bring-up timeout) | {detected} | {result} |",
             bound.as_millis()
         );
     }
