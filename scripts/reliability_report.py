@@ -10,6 +10,7 @@ Inputs (all optional; a missing one is reported as not run):
   target/reliability/bad_inputs.json       tests/bad_inputs.rs
   target/reliability/crash_log.json        tests/crash_log.rs
   target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix/
+  target/socketcan-vm/results/socketcan.md scripts/socketcan_vm.sh (the guest's results)
 
     python3 scripts/reliability_report.py [--out docs/reliability.md]
 """
@@ -91,6 +92,43 @@ def soak(out, data, title):
         lambda r: [r["controller"], f"{r['periods']:,}", str(r["transitions"]), f"{r['max_abs_nm']:.3f}",
                    f"{r['max_abs_integrator_nm']:.3f}", f"{r['rest_reference']:.2e}", f"{r['rest_command_nm']:.2e}",
                    f"{r['dither_command_nm']:.2e}", f"{r['seconds']:.1f}"])
+
+
+def socketcan(out):
+    """Section 7: what runs on a real Linux CAN stack (vcan0 in a qemu guest) and what stays on the
+    virtual bus, with the guest's figures where scripts/socketcan_vm.sh ran."""
+    out.append("## 7. SocketCAN on a real kernel (vcan0 in a qemu guest)\n")
+    out.append("`scripts/socketcan_vm.sh` (a step of `scripts/test.sh`) boots Debian's kernel under qemu in "
+               "software emulation with the modules can, can-raw, can-dev and vcan, and runs there: the "
+               "`vcan_tests` feature tests of sbw-can; `sbw virtual-wheel` and `sbw run` as two processes on "
+               "vcan0 for both drives and every controller, and with the drive started 1 s after the host; a "
+               "`candump -L` capture of a run per drive, decoded on the host with cantools through the DBC "
+               "files and compared with the run's MCAP log, and read by `sbw replay`; frames injected with "
+               "`cansend`; a `cangen` flood. Its checks are in `scripts/vm/check_guest.py`.\n")
+    out.append("| case | where it is tested | why |")
+    out.append("|---|---|---|")
+    for case, where, why in [
+        ("bring-up, steady state, stop (both drives, every controller)", "vcan0 in the guest", ""),
+        ("drive answering late (started 1 s after the host)", "vcan0 in the guest; never-answering drive: "
+         "virtual bus (section 3)", ""),
+        ("wrong DLC, unknown ids, corrupted E2E CRC / counter, stale feedback", "vcan0 in the guest "
+         "(`cansend`) and the virtual bus (section 3)", ""),
+        ("bus flood", "vcan0 in the guest (`cangen`)", ""),
+        ("error frames (error-passive, warning, controller problems), bus-off, restart",
+         "virtual bus (section 3) and the error-frame mapping's unit tests", "vcan has no controller: it "
+         "never sends error frames"),
+        ("arbitration loss, lost acknowledgement, transmit timeout", "virtual bus",
+         "vcan delivers every frame at once: no arbitration, no ACK slot"),
+        ("kernel transmit queue full (`ENOBUFS`)", "unit test of the mapping; seen under the flood", ""),
+    ]:
+        out.append(f"| {case} | {where} | {why or '—'} |")
+    out.append("")
+    vm = ROOT / "target" / "socketcan-vm" / "results" / "socketcan.md"
+    if vm.exists():
+        out.append(vm.read_text().strip())
+        out.append("")
+    else:
+        out.append("The guest's figures: not run (`scripts/socketcan_vm.sh`).\n")
 
 
 def main():
@@ -208,6 +246,7 @@ def main():
             out.append(f"| {cell(r['area'])} | {cell(r['wrong'])} | `{cell(r['command'])}` | {r['exit_code']} | "
                        f"{cell(r['message'])} |")
         out.append("")
+    socketcan(out)
     p = pathlib.Path(a.out)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text("\n".join(out) + "\n")

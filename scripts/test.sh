@@ -100,4 +100,9 @@ step "pytest (logs of the sbw binary read back by the Python mcap reader)"
 # The debug binary `cargo test` built for tests/cli.rs (opt-level 1).
 SBW_BIN="$root/target/debug/sbw" "$py" -m pytest -q tests/python
 
+step "SocketCAN on a real kernel: vcan0 in a qemu guest (scripts/socketcan_vm.sh)"
+# Boots Debian's kernel in software emulation; installs what it needs;
+# fails (never skips) where the guest cannot boot.
+SBW_PY="$py" bash scripts/socketcan_vm.sh
+
 step "all tests passed"
