@@ -119,6 +119,7 @@ impl JParams {
                 torque: TorqueGains {
                     kp: g.torque.kp,
                     ki: g.torque.ki,
+                    filter: None,
                 },
                 position: PositionGains {
                     kp: g.position.kp,
@@ -347,7 +348,11 @@ fn arb_params() -> impl Strategy<Value = Params> {
                 c_arm: arm.1,
                 k_arm: arm.2,
             };
-            p.gains.torque = TorqueGains { kp: g.0, ki: g.1 };
+            p.gains.torque = TorqueGains {
+                kp: g.0,
+                ki: g.1,
+                filter: None,
+            };
             p.gains.position = PositionGains {
                 kp: g.2,
                 kd: g.3,

@@ -109,7 +109,20 @@ fn tables_print_and_markdown_is_written() {
         assert!(out.contains(s), "{s}");
     }
     let m = std::fs::read_to_string(&md).unwrap();
-    assert!(m.contains("| target | paper | reproduced | met | why not |"));
+    assert!(m.contains(
+        "| target | paper | criterion | tolerance | reproduced | status | not met (residuals) |"
+    ));
+    assert!(m.contains("Tolerance rule"));
+    // chugh2018's sampled loop with one sample of delay is unstable: R10
+    // cannot read "met".
+    let r10 = m
+        .lines()
+        .find(|l| l.starts_with("| R10 |"))
+        .expect("R10 row");
+    assert!(
+        r10.contains("partly met") && r10.contains("UNSTABLE"),
+        "{r10}"
+    );
     assert!(m.contains("GENERATED"));
 }
 

@@ -15,7 +15,7 @@ use sbw::analysis::sweeps::{self, defaults, linspace, logspace};
 use sbw::analysis::{Arm, Domain};
 use sbw::core::control::Kind;
 use sbw::core::nalgebra::Complex;
-use sbw::core::params::Params;
+use sbw::core::params::{FeedbackFilter, Params};
 use serde::Serialize;
 
 use super::{load_params, Error};
@@ -208,13 +208,25 @@ fn rest_of_text(mut s: String, bws: &[Bw], targets: &[Target]) -> String {
     for [c, a, bw0, bw1, bw2] in bandwidth_rows(bws) {
         let _ = writeln!(s, "{c:<9} {a:<6} {bw0:>11} {bw1:>11} {bw2:>11}");
     }
-    let _ = writeln!(s, "\nReproduction (continuous design)");
+    let _ = writeln!(
+        s,
+        "\nReproduction (tolerance rule: {})",
+        reproduce::TOLERANCE_RULE
+    );
     for t in targets {
-        let _ = writeln!(s, "{} [{}]", t.id, if t.met { "met" } else { "NOT met" });
+        let _ = writeln!(
+            s,
+            "{} [{}, {} of {} parts]",
+            t.id,
+            t.status.name(),
+            t.passed,
+            t.checks
+        );
         let _ = writeln!(s, "  paper:      {}", t.paper);
+        let _ = writeln!(s, "  criterion:  {} ({})", t.criterion, t.tolerance);
         let _ = writeln!(s, "  reproduced: {}", t.reproduced);
         if !t.met {
-            let _ = writeln!(s, "  why not:    {}", t.why_not);
+            let _ = writeln!(s, "  not met:    {}", t.why_not);
         }
     }
     s
@@ -246,6 +258,38 @@ struct ReferenceJson<'a> {
 struct TorqueGainsJson {
     kp: f64,
     ki: f64,
+    /// The optional feedback filter on M_tb (absent: the paper's PI).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    filter: Option<FilterJson>,
+}
+
+/// `gains.torque.filter`, as in the TOML.
+#[derive(Serialize)]
+struct FilterJson {
+    kind: &'static str,
+    omega: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    zeta: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    zeta_z: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    zeta_p: Option<f64>,
+}
+
+impl From<&FeedbackFilter> for FilterJson {
+    fn from(h: &FeedbackFilter) -> Self {
+        let (zeta, zeta_z, zeta_p) = match *h {
+            FeedbackFilter::LowPass { zeta, .. } => (Some(zeta), None, None),
+            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => (None, Some(zeta_z), Some(zeta_p)),
+        };
+        FilterJson {
+            kind: h.kind(),
+            omega: h.omega(),
+            zeta,
+            zeta_z,
+            zeta_p,
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -318,8 +362,15 @@ struct BandwidthJson {
 struct TargetJson<'a> {
     id: &'a str,
     paper: &'a str,
+    criterion: &'a str,
+    tolerance: &'a str,
     reproduced: &'a str,
+    /// `met`, `partly met` or `not met`.
+    status: &'a str,
     met: bool,
+    passed: usize,
+    checks: usize,
+    why_not: &'a str,
 }
 
 /// The `--json` document: parameters, every loop's margins, the continuous
@@ -367,6 +418,7 @@ pub(crate) fn report<'a>(
             torque: TorqueGainsJson {
                 kp: g.torque.kp,
                 ki: g.torque.ki,
+                filter: g.torque.filter.as_ref().map(FilterJson::from),
             },
             position: PositionGainsJson {
                 kp: g.position.kp,
@@ -390,8 +442,14 @@ pub(crate) fn report<'a>(
             .map(|t| TargetJson {
                 id: t.id,
                 paper: &t.paper,
+                criterion: t.criterion,
+                tolerance: t.tolerance,
                 reproduced: &t.reproduced,
+                status: t.status.name(),
                 met: t.met,
+                passed: t.passed,
+                checks: t.checks,
+                why_not: &t.why_not,
             })
             .collect(),
     }
@@ -429,30 +487,58 @@ fn markdown(
     let _ = writeln!(
         s,
         "The paper publishes no plant, reference or gain values; the parameters below are \
-         calibrated inside the SPEC §7 physical ranges (see `Params::chugh2018` and \
-         `sbw_analysis::calibrate`). Targets are judged on the continuous design, as \
-         the paper's analysis is continuous; the discrete implementation (ZOH plant, \
-         T_s = {} s, 0 or 1 sample of command delay) is listed beside it.\n",
+         calibrated inside the SPEC §7 physical ranges (see `Params::chugh2018`, \
+         `Params::rig` and `sbw_analysis::calibrate`). R1–R8 are judged on the continuous \
+         design, as the paper's analysis is continuous; R10 on the discrete implementation \
+         (ZOH plant, T_s = {} s, 0 and 1 sample of command delay), which is what a rig runs. \
+         Every row is a list of checks; a row with only some of them holding is \
+         \"partly met\", and the parts that do not hold are listed with their residuals.\n",
         p.ts
     );
-    let met = targets.iter().filter(|t| t.met).count();
-    let _ = writeln!(s, "## Targets ({met} of {} met)\n", targets.len());
-    let _ = writeln!(s, "| target | paper | reproduced | met | why not |");
-    let _ = writeln!(s, "|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "Tolerance rule (one for every row, fixed before judging): {}.\n",
+        reproduce::TOLERANCE_RULE
+    );
+    let count = |st: reproduce::Status| targets.iter().filter(|t| t.status == st).count();
+    let _ = writeln!(
+        s,
+        "## Targets ({} met, {} partly met, {} not met of {})\n",
+        count(reproduce::Status::Met),
+        count(reproduce::Status::PartlyMet),
+        count(reproduce::Status::NotMet),
+        targets.len()
+    );
+    let _ = writeln!(
+        s,
+        "| target | paper | criterion | tolerance | reproduced | status | not met (residuals) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for t in targets {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} ({} of {}) | {} |",
             t.id,
             md_cell(&t.paper),
+            md_cell(t.criterion),
+            md_cell(t.tolerance),
             md_cell(&t.reproduced),
-            if t.met { "yes" } else { "no" },
+            t.status.name(),
+            t.passed,
+            t.checks,
             md_cell(&t.why_not)
         );
     }
     let _ = writeln!(
         s,
-        "\nR2 is judged on the magnitude of (10), as Fig. 6(c) plots it: the first frequency where |H| leaves 0 ± 1 dB lies in 2–3 Hz; R2 was not in the calibration objective. R8 is judged on the magnitude of ω_mot/M_tb against s·G_ref over the driver's excitation range 2–5 Hz (continuous design; `sbw demo` shows the same ordering in simulation); its phase and the 5–10 Hz band are listed but not judged. R9 (identification) is checked by `sbw identify`, not here.\n"
+        "\nHistory: R2 was judged first on |H − 1| > 0.1 and later on the magnitude alone (±1 dB); \
+         R8 first on the complex deviation over 2–10 Hz and later on the magnitude over 2–5 Hz. Each \
+         change came after the criterion had failed, with no parameter changed. Both are now judged in \
+         the paper's terms with every part reported. R5 uses the implementation's second-order F on the \
+         finite-stiffness plant, not (32)'s K_d s/(1 + T_f s) on a stiff bar (`sbw analyze --sweep fig5-32` \
+         gives that form). R9 (identification) is checked by the identification tests and `sbw identify`, \
+         not in this table. The torque feedback filter H on M_tb (`gains.torque.filter`), where a preset \
+         has one, goes beyond the paper.\n"
     );
     let _ = writeln!(s, "## Parameters\n");
     let (pl, ar, r, g) = (&p.plant, &p.arm, &p.reference, &p.gains);
@@ -479,6 +565,18 @@ fn markdown(
         ("K_d2,theta [Nms²/rad]", g.position.kd2),
     ] {
         let _ = writeln!(s, "| {k} | {v:.6} |");
+    }
+    match &g.torque.filter {
+        Some(h) => {
+            let _ = writeln!(
+                s,
+                "| torque feedback filter H (beyond the paper) | {} |",
+                md_cell(&format!("{h:?}"))
+            );
+        }
+        None => {
+            let _ = writeln!(s, "| torque feedback filter H | none (the paper's PI) |");
+        }
     }
     let _ = writeln!(s, "\nReference: num = {:?}, den = {:?}.\n", r.num, r.den);
     let _ = writeln!(s, "## Loop margins\n");

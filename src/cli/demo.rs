@@ -21,7 +21,7 @@ use sbw::can::driver::DriveKind;
 
 use super::run::{hil_session, hil_trace, RIG_EXCITATION};
 use super::simulate::{build, run_loop, write_log};
-use super::{load_params, Error};
+use super::{load_params_or, Error};
 use sbw::analysis::sim::scenario::{ControllerChoice, ExcitationKind, ExcitationSpec};
 use sbw::analysis::sim::Scenario;
 use sbw::core::control::Kind;
@@ -30,7 +30,7 @@ use sbw::core::plant::Config;
 /// `sbw demo [--params FILE | --preset NAME] [--duration S] [--out-dir DIR]`
 #[derive(Args)]
 pub struct DemoArgs {
-    /// Built-in preset name (default `chugh2018`).
+    /// Built-in preset name (default `rig`, robust at one sample of bus delay).
     #[arg(long)]
     preset: Option<String>,
     /// Parameter file (TOML).
@@ -128,7 +128,11 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
         )
         .into());
     }
-    let p = load_params(args.params.as_deref(), args.preset.as_deref())?;
+    let p = load_params_or(
+        args.params.as_deref(),
+        args.preset.as_deref(),
+        sbw::core::params::RIG_PRESET,
+    )?;
     if !args.no_logs {
         std::fs::create_dir_all(&args.out_dir).map_err(|e| {
             format!(
@@ -152,7 +156,7 @@ pub fn run(args: &DemoArgs) -> Result<(), Error> {
                 "preset `{}`",
                 args.preset
                     .as_deref()
-                    .unwrap_or(sbw::core::params::DEFAULT_PRESET)
+                    .unwrap_or(sbw::core::params::RIG_PRESET)
             ))
     );
     println!();

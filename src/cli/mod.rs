@@ -17,11 +17,21 @@ pub type Error = Box<dyn std::error::Error + Send + Sync>;
 
 /// Load `--params FILE` or the `--preset NAME` (default `chugh2018`).
 pub fn load_params(file: Option<&std::path::Path>, preset: Option<&str>) -> Result<Params, Error> {
+    load_params_or(file, preset, sbw::core::params::DEFAULT_PRESET)
+}
+
+/// [`load_params`] with another default preset (`sbw run` and `sbw demo`
+/// default to the rig preset).
+pub fn load_params_or(
+    file: Option<&std::path::Path>,
+    preset: Option<&str>,
+    default: &str,
+) -> Result<Params, Error> {
     match (file, preset) {
         (Some(_), Some(_)) => Err("give either --params or --preset, not both".into()),
         (Some(path), None) => Ok(Params::load(path)?),
         (None, name) => {
-            let name = name.unwrap_or(sbw::core::params::DEFAULT_PRESET);
+            let name = name.unwrap_or(default);
             Params::preset(name).ok_or_else(|| {
                 format!(
                     "unknown preset `{name}` (known: {})",

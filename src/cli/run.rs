@@ -47,7 +47,7 @@ use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
 use super::simulate::controller_parser;
-use super::{load_params, Error};
+use super::{load_params_or, Error};
 
 /// `--motor`: a [`DriveKind`] by its [`name`](DriveKind::name), each
 /// possible value with its line of `help` (in [`DriveKind::ALL`] order).
@@ -132,14 +132,18 @@ struct ParamSource {
     /// Parameter file (TOML).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Built-in preset (default `chugh2018`).
+    /// Built-in preset (default `rig`, robust at one sample of bus delay; `chugh2018` is the paper's continuous calibration).
     #[arg(long)]
     preset: Option<String>,
 }
 
 impl ParamSource {
     fn load(&self) -> Result<Params, Error> {
-        load_params(self.params.as_deref(), self.preset.as_deref())
+        load_params_or(
+            self.params.as_deref(),
+            self.preset.as_deref(),
+            sbw::core::params::RIG_PRESET,
+        )
     }
 }
 

@@ -291,6 +291,13 @@ pub fn print_metrics(m: &Metrics) {
         100.0 * m.saturation_fraction
     );
     println!(
+        "  command above {} Hz: {:.4} Nm RMS; steady-state peak (after {} s) {:.3} Nm",
+        sbw::analysis::sim::metrics::HF_HZ,
+        m.hf_command_rms,
+        sbw::analysis::sim::metrics::SETTLE_S,
+        m.steady_peak_torque
+    );
+    println!(
         "  fault latched: {}, all signals finite: {}",
         m.faulted, m.finite
     );

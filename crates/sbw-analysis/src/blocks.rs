@@ -57,6 +57,13 @@ pub fn sample_time(p: &Params, domain: Domain) -> Option<f64> {
     }
 }
 
+/// A continuous [`StateSpace`] of `sbw_core` as an [`Lti`].
+pub fn state_space_lti<const N: usize, const M: usize, const P: usize>(
+    ss: &StateSpace<N, M, P>,
+) -> Lti {
+    to_lti(ss)
+}
+
 fn to_lti<const N: usize, const M: usize, const P: usize>(ss: &StateSpace<N, M, P>) -> Lti {
     Lti {
         a: DMatrix::from_column_slice(N, N, ss.a.as_slice()),
@@ -282,6 +289,26 @@ pub fn torque_law(p: &Params, domain: Domain) -> Result<Lti, AnalysisError> {
     match integrator(g.ki, dt)? {
         Some(i) => kp.add(&i),
         None => Ok(kp),
+    }
+}
+
+/// The optional filter `H` on the measured `M_tb` of torque control
+/// ([`sbw_core::params::FeedbackFilter`], beyond the paper): continuous
+/// `H(s)`, discrete the coefficients the firmware steps
+/// ([`sbw_core::control::feedback::design`]); the unit gain (no state)
+/// without a filter, the paper's (13).
+pub fn torque_feedback(p: &Params, domain: Domain) -> Result<Lti, AnalysisError> {
+    let dt = sample_time(p, domain);
+    match (&p.gains.torque.filter, domain) {
+        (None, _) => Ok(Lti::gain(1.0, dt)),
+        (Some(h), Domain::Continuous) => {
+            let (num, den) = h.polynomials();
+            Lti::quadratic(num, den, None)
+        }
+        (Some(h), Domain::Discrete) => {
+            let c = sbw_core::control::feedback::design(h, p.ts)?;
+            Lti::biquad(c.b, c.a, p.ts)
+        }
     }
 }
 

@@ -20,9 +20,10 @@
 //! driver's excitation range 2–5 Hz ([`tracking_rms`], [`R8_HZ`]), the
 //! criterion R8 is judged by; at [`R1R7_X`] its penalty is 0.
 
+use crate::reproduce::sampled::Sampled;
 use crate::reproduce::{metrics, tracking_deviation, Metrics, R8_HZ};
 use crate::AnalysisError;
-use sbw_core::params::{Params, ReferenceParams};
+use sbw_core::params::{FeedbackFilter, Params, ReferenceParams};
 
 /// One calibrated dimension: name, lower and upper bound (log-mapped).
 #[derive(Clone, Copy, Debug)]
@@ -185,20 +186,20 @@ pub fn params_from(x: &[f64; 17], base: &Params) -> Params {
     p
 }
 
-fn to_unit(x: &[f64; 17]) -> [f64; 17] {
-    let mut u = [0.0; 17];
-    for i in 0..17 {
-        let d = DIMS[i];
+fn to_unit<const N: usize>(dims: &[Dim; N], x: &[f64; N]) -> [f64; N] {
+    let mut u = [0.0; N];
+    for i in 0..N {
+        let d = dims[i];
         let v = x[i].clamp(d.lo, d.hi);
         u[i] = (v / d.lo).ln() / (d.hi / d.lo).ln();
     }
     u
 }
 
-fn from_unit(u: &[f64; 17]) -> [f64; 17] {
-    let mut x = [0.0; 17];
-    for i in 0..17 {
-        let d = DIMS[i];
+fn from_unit<const N: usize>(dims: &[Dim; N], u: &[f64; N]) -> [f64; N] {
+    let mut x = [0.0; N];
+    for i in 0..N {
+        let d = dims[i];
         x[i] = d.lo * (d.hi / d.lo).powf(u[i].clamp(0.0, 1.0));
     }
     x
@@ -358,6 +359,120 @@ pub fn objective(p: &Params) -> f64 {
     objective_r1_r7(p) + r8_penalty(p)
 }
 
+/// The weight of R10 in [`objective_r10`]: per unit of
+/// [`Sampled::shortfall`] (10° of PM, 2 dB of GM, an unstable loop = 10).
+pub const R10_WEIGHT: f64 = 100.0;
+
+/// [`objective`] plus R10 (the sampled loop at 0 and 1 sample of delay,
+/// [`crate::reproduce::sampled`]): `R10_WEIGHT · shortfall`, `1e6` where the
+/// analysis fails.
+#[must_use]
+pub fn objective_r10(p: &Params) -> f64 {
+    match Sampled::gather(p) {
+        Ok(s) => objective(p) + R10_WEIGHT * s.shortfall(),
+        Err(_) => 1e6,
+    }
+}
+
+/// The floors the rig search aims at, above R10's 30° / 6 dB so that the
+/// preset keeps R10 under the rounding of its printed values and small
+/// plant changes: PM \[deg\], |GM| \[dB\].
+pub const RIG_FLOORS: (f64, f64) = (33.0, 7.0);
+
+/// [`objective`] plus `R10_WEIGHT ·` the shortfall against [`RIG_FLOORS`]:
+/// the objective of the rig search ([`RIG_DIMS`]).
+#[must_use]
+pub fn objective_rig(p: &Params) -> f64 {
+    match Sampled::gather(p) {
+        Ok(s) => objective(p) + R10_WEIGHT * s.shortfall_against(RIG_FLOORS.0, RIG_FLOORS.1),
+        Err(_) => 1e6,
+    }
+}
+
+/// The joint search of R1–R8 and R10 ([`run_joint_calibration`]): [`DIMS`]
+/// plus the torque-feedback low-pass `H` (its `ω`, `ζ`; beyond the paper).
+pub const JOINT_DIMS: [Dim; 19] = {
+    let mut d = [Dim {
+        name: "",
+        lo: 1.0,
+        hi: 2.0,
+    }; 19];
+    let mut i = 0;
+    while i < 17 {
+        d[i] = DIMS[i];
+        i += 1;
+    }
+    d[17] = Dim {
+        name: "torque.filter.omega",
+        lo: 60.0,
+        hi: 2000.0,
+    };
+    d[18] = Dim {
+        name: "torque.filter.zeta",
+        lo: 0.3,
+        hi: 1.5,
+    };
+    d
+};
+
+/// Parameters of a [`JOINT_DIMS`] vector.
+#[must_use]
+pub fn joint_params_from(x: &[f64; 19], base: &Params) -> Params {
+    let mut head = [0.0; 17];
+    head.copy_from_slice(&x[..17]);
+    let mut p = params_from(&head, base);
+    p.gains.torque.filter = Some(FeedbackFilter::LowPass {
+        omega: x[17],
+        zeta: x[18],
+    });
+    p
+}
+
+/// The rig search: the controller's design variables only, on a fixed
+/// plant, arm and reference modes (the same rig and the same steering
+/// feel): `ω_f`, `D_f` of F (8), the torque gains and low-pass `H`, the
+/// four position gains.
+pub const RIG_DIMS: [Dim; 10] = [
+    Dim {
+        name: "reference.omega_f",
+        lo: 30.0,
+        hi: 400.0,
+    },
+    Dim {
+        name: "reference.d_f",
+        lo: 0.5,
+        hi: 2.0,
+    },
+    DIMS[11],
+    DIMS[12],
+    JOINT_DIMS[17],
+    JOINT_DIMS[18],
+    DIMS[13],
+    DIMS[14],
+    DIMS[15],
+    DIMS[16],
+];
+
+/// Parameters of a [`RIG_DIMS`] vector on `base`'s plant, arm and reference
+/// modes.
+#[must_use]
+pub fn rig_params_from(x: &[f64; 10], base: &Params) -> Params {
+    let mut p = *base;
+    p.reference.omega_f = x[0];
+    p.reference.d_f = x[1];
+    p.gains.torque.kp = x[2];
+    p.gains.torque.ki = x[3];
+    p.gains.torque.filter = Some(FeedbackFilter::LowPass {
+        omega: x[4],
+        zeta: x[5],
+    });
+    p.gains.position.kp = x[6];
+    p.gains.position.kd = x[7];
+    p.gains.position.ki = x[8];
+    p.gains.position.kd2 = x[9];
+    p
+}
+
 /// Result of a search.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Calibration {
@@ -371,26 +486,64 @@ pub struct Calibration {
     pub evaluations: usize,
 }
 
-/// Deterministic coordinate search from `x0` (module docs): each
-/// coordinate in turn tries `±step` in the unit (log-mapped) space, the
-/// step halves after a sweep without improvement; stops at `min_step` or
-/// `max_evals`.
+/// Deterministic coordinate search from `x0` (module docs) over
+/// [`DIMS`] with [`objective`]: each coordinate in turn tries `±step` in
+/// the unit (log-mapped) space, the step halves after a sweep without
+/// improvement; stops at `min_step` or `max_evals`.
 #[must_use]
 pub fn calibrate(base: &Params, x0: &[f64; 17], max_evals: usize, min_step: f64) -> Calibration {
-    let mut u = to_unit(x0);
-    let mut best = objective(&params_from(&from_unit(&u), base));
+    let s = search(
+        &DIMS,
+        x0,
+        &|x| params_from(x, base),
+        &objective,
+        max_evals,
+        min_step,
+    );
+    Calibration {
+        x: s.x,
+        params: params_from(&s.x, base),
+        objective: s.objective,
+        evaluations: s.evaluations,
+    }
+}
+
+/// Result of [`search`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Search<const N: usize> {
+    /// The physical vector (order of the dimensions).
+    pub x: [f64; N],
+    /// The objective there.
+    pub objective: f64,
+    /// Objective evaluations used.
+    pub evaluations: usize,
+}
+
+/// The coordinate search of [`calibrate`] over any log-mapped dimensions
+/// `dims`: `build` turns a physical vector into parameters, `objective`
+/// scores them (lower is better).
+pub fn search<const N: usize>(
+    dims: &[Dim; N],
+    x0: &[f64; N],
+    build: &dyn Fn(&[f64; N]) -> Params,
+    objective: &dyn Fn(&Params) -> f64,
+    max_evals: usize,
+    min_step: f64,
+) -> Search<N> {
+    let mut u = to_unit(dims, x0);
+    let mut best = objective(&build(&from_unit(dims, &u)));
     let mut evals = 1;
     let mut step = 0.125;
     while step >= min_step && evals < max_evals {
         let mut improved = false;
-        for i in 0..17 {
+        for i in 0..N {
             for dir in [1.0, -1.0] {
                 let mut t = u;
                 t[i] = (t[i] + dir * step).clamp(0.0, 1.0);
                 if t[i] == u[i] {
                     continue;
                 }
-                let j = objective(&params_from(&from_unit(&t), base));
+                let j = objective(&build(&from_unit(dims, &t)));
                 evals += 1;
                 if j < best {
                     best = j;
@@ -404,10 +557,8 @@ pub fn calibrate(base: &Params, x0: &[f64; 17], max_evals: usize, min_step: f64)
             step *= 0.5;
         }
     }
-    let x = from_unit(&u);
-    Calibration {
-        x,
-        params: params_from(&x, base),
+    Search {
+        x: from_unit(dims, &u),
         objective: best,
         evaluations: evals,
     }
@@ -424,7 +575,7 @@ mod tests {
     #[test]
     fn unit_map_round_trips() {
         let x = vector_of(&Params::start(), 1.2, 2.5);
-        let y = from_unit(&to_unit(&x));
+        let y = from_unit(&DIMS, &to_unit(&DIMS, &x));
         for i in 0..17 {
             assert!((x[i] - y[i]).abs() < 1e-9 * x[i].abs(), "{i}");
         }
@@ -513,5 +664,127 @@ mod tests {
             tracking_rms(&c.params).unwrap()
         );
         println!("{m:#?}");
+    }
+
+    fn print_sampled(p: &Params) {
+        let s = Sampled::gather(p).unwrap();
+        println!("R10 met {} shortfall {:.3}", s.met(), s.shortfall());
+        for l in &s.loops {
+            println!(
+                "  {} {} d{}: stable {} PM {:?} GM {:?} / {:?}",
+                l.spec.name,
+                l.spec.arm,
+                l.spec.delay_samples,
+                l.stable,
+                l.pm_deg,
+                l.gm_upper_db,
+                l.gm_lower_db
+            );
+        }
+        println!("  contact d1 {:?}", s.contact);
+        for t in crate::reproduce::targets(p).unwrap() {
+            println!(
+                "  {} {}: {} {}",
+                t.id,
+                if t.met { "met" } else { "NOT met" },
+                t.reproduced,
+                t.why_not
+            );
+        }
+        println!("{p:#?}");
+    }
+
+    fn evals() -> usize {
+        std::env::var("CAL_EVALS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(4000)
+    }
+
+    /// Is there one parameter set inside SPEC §7's ranges that meets
+    /// R1–R8 and R10? (slow; `cargo test -p sbw-analysis --release
+    /// run_joint_calibration -- --ignored --nocapture`)
+    #[test]
+    #[ignore = "slow: the joint R1-R8 + R10 search"]
+    fn run_joint_calibration() {
+        let s = Params::start();
+        let mut x0 = [0.0; 19];
+        x0[..17].copy_from_slice(&R1R7_X);
+        x0[17] = 300.0;
+        x0[18] = 0.7;
+        // The weight of R10 against the R1–R8 terms (default R10_WEIGHT).
+        let w: f64 = std::env::var("JOINT_WEIGHT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(R10_WEIGHT);
+        let obj = |p: &Params| match Sampled::gather(p) {
+            Ok(e) => objective(p) + w * e.shortfall(),
+            Err(_) => 1e6,
+        };
+        let t = std::time::Instant::now();
+        let r = search(
+            &JOINT_DIMS,
+            &x0,
+            &|x| joint_params_from(x, &s),
+            &obj,
+            evals(),
+            1.0 / 512.0,
+        );
+        println!(
+            "joint: objective {} after {} evaluations ({:.1} s)",
+            r.objective,
+            r.evaluations,
+            t.elapsed().as_secs_f64()
+        );
+        for (d, v) in JOINT_DIMS.iter().zip(r.x) {
+            println!("{} = {v:.6e}", d.name);
+        }
+        print_sampled(&joint_params_from(&r.x, &s));
+    }
+
+    /// The controller-only search on the chugh2018 rig (slow; as above,
+    /// `run_rig_calibration`).
+    #[test]
+    #[ignore = "slow: the rig controller search"]
+    fn run_rig_calibration() {
+        let base = Params::chugh2018();
+        let g = base.gains;
+        let x0 = match std::env::var("RIG_X0") {
+            Ok(v) => {
+                let f: Vec<f64> = v.split(',').map(|t| t.trim().parse().unwrap()).collect();
+                f.try_into().unwrap()
+            }
+            Err(_) => [
+                80.0,
+                1.0,
+                g.torque.kp,
+                g.torque.ki,
+                150.0,
+                0.7,
+                g.position.kp,
+                g.position.kd,
+                g.position.ki,
+                g.position.kd2,
+            ],
+        };
+        let t = std::time::Instant::now();
+        let r = search(
+            &RIG_DIMS,
+            &x0,
+            &|x| rig_params_from(x, &base),
+            &objective_rig,
+            evals(),
+            1.0 / 512.0,
+        );
+        println!(
+            "rig: objective {} after {} evaluations ({:.1} s)",
+            r.objective,
+            r.evaluations,
+            t.elapsed().as_secs_f64()
+        );
+        for (d, v) in RIG_DIMS.iter().zip(r.x) {
+            println!("{} = {v:.6e}", d.name);
+        }
+        print_sampled(&rig_params_from(&r.x, &base));
     }
 }

@@ -95,8 +95,8 @@ pub fn controller(
         Kind::OpenLoop => pick(&[[0.0, 1.0]], dt)
             .series(&blocks::g_ref_inv_f(p, domain)?)?
             .series(&Lti::gain_matrix(DMatrix::from_element(2, 1, 1.0), dt))?,
-        Kind::Torque => one
-            .append(&blocks::g_ref_inv_f(p, domain)?)? // [M_tb, M_tb,ref]
+        Kind::Torque => blocks::torque_feedback(p, domain)?
+            .append(&blocks::g_ref_inv_f(p, domain)?)? // [H M_tb, M_tb,ref]
             .series(&pick(&[[-1.0, 1.0], [0.0, 1.0]], dt))? // [e, M_tb,ref]
             .series(&blocks::torque_law(p, domain)?.append(&one)?)?,
         Kind::Position => blocks::g_ref(p, domain)?
@@ -206,9 +206,12 @@ pub fn motor_side(p: &Params, kind: Kind, omega: f64) -> Result<Tracking, Analys
             (one + z / gi, one / (z + gi))
         }
         Kind::Torque => {
+            // With the feedback filter H (beyond the paper; H = 1 gives
+            // (14), (15)): Z θ = M_tb − G (G_ref⁻¹F θ − H M_tb).
             let gi = blocks::g_ref_inv_f(p, c)?.freqresp_siso(omega)?;
             let g = blocks::torque_law(p, c)?.freqresp_siso(omega)?;
-            ((z + gi * g) / (gi * (one + g)), (one + g) / (z + gi * g))
+            let gh = g * blocks::torque_feedback(p, c)?.freqresp_siso(omega)?;
+            ((z + gi * g) / (gi * (one + gh)), (one + gh) / (z + gi * g))
         }
         Kind::Position => {
             let gr = blocks::g_ref(p, c)?.freqresp_siso(omega)?;
@@ -257,6 +260,36 @@ pub fn contact_margins(p: &Params, kind: Kind, arm: Arm) -> Result<LoopMargins, 
         0,
         m,
     ))
+}
+
+/// Contact stability (24) in the sampled-data loop: the hands-on plant
+/// with the arm's spring-damper (4) (`θ_s,req = 0`), ZOH at `T_s`, closed
+/// with the discrete controller of `kind` and `delay_samples` of command
+/// delay; stable when every eigenvalue lies inside the unit circle. `arm`
+/// selects `J_arm` (none: `J_arm = 0`); `c_arm`, `k_arm` from `p.arm`.
+///
+/// Exact for the sampled loop (the arm is part of the continuous plant the
+/// ZOH samples); there is no `L_d` margin here, because a loop broken at the
+/// continuous `M_arm` has no z-domain transfer function (module docs).
+pub fn contact_stable_sampled(
+    p: &Params,
+    kind: Kind,
+    arm: Arm,
+    delay_samples: u32,
+) -> Result<bool, AnalysisError> {
+    p.validate()?;
+    let mut q = *p;
+    if arm == Arm::None {
+        q.arm.j_arm = 0.0;
+    }
+    let plant = blocks::discretise(
+        blocks::state_space_lti(&sbw_core::plant::impedance(&q)),
+        Some(p.ts),
+    )?;
+    let k = controller(p, kind, Domain::Discrete, delay_samples)?;
+    plant
+        .close_with(&k, &[out::M_TB, out::THETA_MOT], 1)?
+        .is_stable()
 }
 
 /// The closed-loop velocity admittance `Y(s) = ω_s/M_arm` and its

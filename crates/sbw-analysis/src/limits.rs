@@ -61,12 +61,20 @@ pub fn limit_19(p: &Params) -> Result<Limit, AnalysisError> {
         / r.num.iter().fold(Complex::new(0.0, 0.0), |a, &c| a * s + c);
     let z = s * s * p.plant.j_mot + s * p.plant.b_mot;
     let g = blocks::torque_law(p, Domain::Continuous)?.freqresp_siso(w)?;
+    let gh = g * blocks::torque_feedback(p, Domain::Continuous)?.freqresp_siso(w)?;
     let one = Complex::new(1.0, 0.0);
-    let h = (z + g_inv * g) / (g_inv * (one + g));
+    let h = (z + g_inv * g) / (g_inv * (one + gh));
     Ok(Limit {
         equation: 19,
         quantity: "high-frequency M_tb / M_tb,ref of torque control (unfiltered reference)",
-        analytic: Some((p.plant.j_mot / jr + kp) / (1.0 + kp)),
+        // (19) is derived for the paper's law (H = 1); a feedback filter
+        // changes the high-frequency limit, so only the model is given.
+        analytic: p
+            .gains
+            .torque
+            .filter
+            .is_none()
+            .then(|| (p.plant.j_mot / jr + kp) / (1.0 + kp)),
         model: Some(h.norm()),
     })
 }

@@ -2,14 +2,16 @@
 //!
 //! With `P_tb = M_tb/M_mot`, `P_θ = θ_mot/M_mot` of the plant ([`blocks`]),
 //! `C_M = K_p,M + K_i,M/s` (13), `G_Fb,θ = −C_θ`,
-//! `C_θ = K_p,θ + K_i,θ/s + F(K_d,θ s + K_d2,θ s²)` (29) and `Δ = z⁻ⁿ` the
-//! command delay (discrete only; `Δ = 1` otherwise):
+//! `C_θ = K_p,θ + K_i,θ/s + F(K_d,θ s + K_d2,θ s²)` (29), `H` the optional
+//! filter on the measured `M_tb` of torque control (`H = 1` in the paper;
+//! [`blocks::torque_feedback`]) and `Δ = z⁻ⁿ` the command delay (discrete
+//! only; `Δ = 1` otherwise):
 //!
 //! | [`Loop`] | eq | `L` | broken at |
 //! |---|---|---|---|
 //! | `O` | (12) | `−G_ref⁻¹F · P_θ · Δ` | `M_mot` of the open loop (9) |
-//! | `InM` | (20) | `C_M · P_tb · Δ` | `M_mot` of the torque loop without reference |
-//! | `OM` | (22) | `C_M · (P_tb − G_ref⁻¹F · P_θ) · Δ` | `M_mot` of torque control (13) |
+//! | `InM` | (20) | `C_M · H · P_tb · Δ` | `M_mot` of the torque loop without reference |
+//! | `OM` | (22) | `C_M · (H · P_tb − G_ref⁻¹F · P_θ) · Δ` | `M_mot` of torque control (13) |
 //! | `InTheta` | (35) | `G_Fb,θ · P_θ · Δ` | `M_mot` of the position loop without reference |
 //! | `OTheta` | (37) | `G_Fb,θ · (P_θ − G_ref · P_tb) · Δ` | `M_mot` of position control (25) |
 //!
@@ -203,12 +205,15 @@ pub fn loop_system(p: &Params, spec: &LoopSpec) -> Result<Lti, AnalysisError> {
         }
         Loop::InM => delay
             .series(&blocks::plant_tb(p, arm, dom)?)?
+            .series(&blocks::torque_feedback(p, dom)?)?
             .series(&blocks::torque_law(p, dom)?)?,
         Loop::OM => {
-            // [M_tb, θ_mot] → M_tb − G_ref⁻¹F θ_mot
+            // [M_tb, θ_mot] → [H M_tb, θ_mot] → H M_tb − G_ref⁻¹F θ_mot
             let comb = combiner(&blocks::g_ref_inv_f(p, dom)?, false)?;
+            let h = blocks::torque_feedback(p, dom)?.append(&Lti::gain(1.0, comb.dt))?;
             delay
                 .series(&blocks::plant_tb_theta(p, arm, dom)?)?
+                .series(&h)?
                 .series(&comb)?
                 .series(&blocks::torque_law(p, dom)?)?
         }

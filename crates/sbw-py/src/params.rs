@@ -24,7 +24,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString};
 
 use sbw_core::params::{
-    ArmParams, Gains, Params, PlantParams, PositionGains, ReferenceParams, TorqueGains,
+    ArmParams, FeedbackFilter, Gains, Params, PlantParams, PositionGains, ReferenceParams,
+    TorqueGains,
 };
 
 const TOP_KEYS: &[&str] = &[
@@ -43,7 +44,8 @@ const TOP_KEYS: &[&str] = &[
 ];
 const REFERENCE_KEYS: &[&str] = &["num", "den", "omega_f", "d_f"];
 const GAINS_KEYS: &[&str] = &["torque", "position"];
-const TORQUE_KEYS: &[&str] = &["kp", "ki"];
+const TORQUE_KEYS: &[&str] = &["kp", "ki", "filter"];
+const FILTER_KEYS: &[&str] = &["kind", "omega", "zeta", "zeta_z", "zeta_p"];
 const POSITION_KEYS: &[&str] = &["kp", "kd", "ki", "kd2"];
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
@@ -131,6 +133,11 @@ impl<'py> Table<'py> {
         Ok(out)
     }
 
+    /// `key` is present (and not `None`).
+    fn has(&self, key: &str) -> PyResult<bool> {
+        Ok(self.dict.get_item(key)?.is_some_and(|v| !v.is_none()))
+    }
+
     /// The nested table under `key`; `prefix` is its dotted path.
     fn table(&self, key: &str, prefix: &'static str, keys: &[&str]) -> PyResult<Self> {
         Table::new(&self.get(key)?, prefix, keys)
@@ -185,6 +192,51 @@ macro_rules! floats {
     };
 }
 
+/// The optional `gains.torque.filter` dict: `{"kind": "lowpass", "omega",
+/// "zeta"}` or `{"kind": "notch", "omega", "zeta_z", "zeta_p"}`.
+fn feedback_filter(torque: &Table<'_>) -> PyResult<Option<FeedbackFilter>> {
+    if !torque.has("filter")? {
+        return Ok(None);
+    }
+    let t = torque.table("filter", "gains.torque.filter", FILTER_KEYS)?;
+    let kind_obj = t.get("kind")?;
+    let kind: String = kind_obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "params key `gains.torque.filter.kind` must be a str, got {}",
+            type_name(&kind_obj)
+        ))
+    })?;
+    let stray: &[&str] = match kind.as_str() {
+        "lowpass" => &["zeta_z", "zeta_p"],
+        "notch" => &["zeta"],
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "params key `gains.torque.filter.kind`: unknown kind {other:?} (expected \"lowpass\" or \"notch\")"
+            )))
+        }
+    };
+    for k in stray {
+        if t.has(k)? {
+            return Err(PyValueError::new_err(format!(
+                "params key `gains.torque.filter.{k}` does not belong to kind {kind:?}"
+            )));
+        }
+    }
+    let omega = t.float("omega")?;
+    Ok(Some(if kind == "lowpass" {
+        FeedbackFilter::LowPass {
+            omega,
+            zeta: t.float("zeta")?,
+        }
+    } else {
+        FeedbackFilter::Notch {
+            omega,
+            zeta_z: t.float("zeta_z")?,
+            zeta_p: t.float("zeta_p")?,
+        }
+    }))
+}
+
 /// Parse a params dict without validating it (see the module docs).
 pub fn parse_unchecked(obj: &Bound<'_, PyAny>) -> PyResult<Params> {
     let top = Table::new(obj, "", TOP_KEYS)?;
@@ -202,7 +254,11 @@ pub fn parse_unchecked(obj: &Bound<'_, PyAny>) -> PyResult<Params> {
             d_f: reference.float("d_f")?,
         },
         gains: Gains {
-            torque: floats!(torque => TorqueGains { kp, ki }),
+            torque: TorqueGains {
+                kp: torque.float("kp")?,
+                ki: torque.float("ki")?,
+                filter: feedback_filter(&torque)?,
+            },
             position: floats!(position => PositionGains { kp, kd, ki, kd2 }),
         },
         ts: top.float("ts")?,
@@ -243,6 +299,19 @@ pub fn to_dict<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>>
     let torque = PyDict::new(py);
     torque.set_item("kp", p.gains.torque.kp)?;
     torque.set_item("ki", p.gains.torque.ki)?;
+    if let Some(h) = &p.gains.torque.filter {
+        let f = PyDict::new(py);
+        f.set_item("kind", h.kind())?;
+        f.set_item("omega", h.omega())?;
+        match *h {
+            FeedbackFilter::LowPass { zeta, .. } => f.set_item("zeta", zeta)?,
+            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => {
+                f.set_item("zeta_z", zeta_z)?;
+                f.set_item("zeta_p", zeta_p)?;
+            }
+        }
+        torque.set_item("filter", f)?;
+    }
     let pos = &p.gains.position;
     let position = PyDict::new(py);
     for (k, v) in [

@@ -677,16 +677,21 @@ pub fn fig6<'py>(
     Ok(out)
 }
 
-/// The reproduction targets R1-R8 of SPEC §7 judged on a parameter set.
+/// The reproduction targets R1-R8 and R10 of SPEC §7 judged on a parameter set.
 ///
 /// The rows of ``sbw analyze``'s reproduction table (the paper's claim,
-/// what ``params`` gives, whether it is met within tolerance), judged on
-/// the continuous design as the paper's analysis is.
+/// the criterion and its tolerance, what ``params`` gives, the status),
+/// R1-R8 judged on the continuous design as the paper's analysis is, R10
+/// on the sampled loop with 0 and 1 sample of command delay.
 ///
 /// Returns
 /// -------
 /// targets
-///     list of dicts ``{"id", "paper", "reproduced", "met", "why_not"}``.
+///     list of dicts ``{"id", "paper", "criterion", "tolerance",
+///     "reproduced", "status", "met", "passed", "checks", "why_not"}``:
+///     ``status`` is ``"met"``, ``"partly met"`` or ``"not met"``,
+///     ``passed`` of ``checks`` parts hold, ``why_not`` lists the others
+///     with their residuals.
 ///
 /// Raises
 /// ------
@@ -703,8 +708,13 @@ pub fn targets<'py>(py: Python<'py>, params: &Bound<'py, PyAny>) -> PyResult<Bou
         let d = PyDict::new(py);
         d.set_item("id", t.id)?;
         d.set_item("paper", t.paper)?;
+        d.set_item("criterion", t.criterion)?;
+        d.set_item("tolerance", t.tolerance)?;
         d.set_item("reproduced", t.reproduced)?;
+        d.set_item("status", t.status.name())?;
         d.set_item("met", t.met)?;
+        d.set_item("passed", t.passed)?;
+        d.set_item("checks", t.checks)?;
         d.set_item("why_not", t.why_not)?;
         out.append(d)?;
     }

@@ -12,7 +12,10 @@ Continuous (the design):
 - ``F = ω_f²/(s² + 2 D_f ω_f s + ω_f²)`` (8), ``G_ref⁻¹F = F · den/num``;
 - ``C_M = K_p,M + K_i,M/s`` (13), ``C_θ = K_p,θ + K_i,θ/s + F (K_d,θ s + K_d2,θ s²)``
   (29) and ``G_Fb,θ = −C_θ``;
-- ``L_O = −G_ref⁻¹F P_θ``, ``L_in_M = C_M P_tb``, ``L_o_M = C_M (P_tb − G_ref⁻¹F P_θ)``,
+- ``H`` the optional filter on the measured ``M_tb`` of torque control
+  (``gains.torque.filter``, beyond the paper; ``H = 1`` without one):
+  ``ω²/(s² + 2ζω s + ω²)`` or ``(s² + 2ζ_z ω s + ω²)/(s² + 2ζ_p ω s + ω²)``;
+- ``L_O = −G_ref⁻¹F P_θ``, ``L_in_M = C_M H P_tb``, ``L_o_M = C_M (H P_tb − G_ref⁻¹F P_θ)``,
   ``L_in_theta = −C_θ P_θ``, ``L_o_theta = −C_θ (P_θ − G_ref P_tb)``.
 
 Discrete (the implementation at ``T_s``): the plant by ZOH
@@ -20,7 +23,8 @@ Discrete (the implementation at ``T_s``): the plant by ZOH
 ``G_ref⁻¹F`` by the bilinear transform at ``fs = 1/T_s``
 (``scipy.signal.bilinear``), ``F`` bilinear pre-warped at ``ω_f``; the
 derivative terms ``F·s``, ``F·s²`` with ``s → (2/T_s)(z − 1)/(z + 1)`` in the
-numerator and F's pre-warped denominator; the integrators forward Euler
+numerator and F's pre-warped denominator; ``H`` bilinear pre-warped at its
+``ω``; the integrators forward Euler
 ``K_i T_s/(z − 1)``; a command delay ``z⁻ⁿ``.
 
 ``P_tb`` alone: the absolute angle does not load the torsion bar, so
@@ -73,6 +77,23 @@ def _tf(num: Any, den: Any, dt: float | None) -> control.TransferFunction:
 
 def _ss(num: Any, den: Any, dt: float | None) -> control.StateSpace:
     return control.tf2ss(_tf(num, den, dt))
+
+
+def feedback_filter(p: Any, dt: float | None) -> control.StateSpace:
+    """``H`` of torque control from its formula (module docs)."""
+    h = p["gains"]["torque"].get("filter")
+    if h is None:
+        return _gain(1.0, dt)
+    w = h["omega"]
+    if h["kind"] == "lowpass":
+        num, den = [w * w], [1.0, 2.0 * h["zeta"] * w, w * w]
+    else:
+        num = [1.0, 2.0 * h["zeta_z"] * w, w * w]
+        den = [1.0, 2.0 * h["zeta_p"] * w, w * w]
+    if dt is None:
+        return _ss(num, den, None)
+    fs_w = w / (2.0 * np.tan(w * dt / 2.0))
+    return _ss(*sig.bilinear(num, den, fs=fs_w), dt)
 
 
 def parts(p: Any, dt: float | None) -> dict[str, control.StateSpace]:
@@ -153,10 +174,13 @@ def loop(
     if name == "L_O":
         lp = control.series(p_th, b["g_inv_f"], _gain(-1.0, dt))
     elif name == "L_in_M":
-        lp = control.series(p_tb_tf(p, arm, dt), control.ss2tf(b["c_m"]))
+        h = control.ss2tf(feedback_filter(p, dt))
+        lp = control.series(p_tb_tf(p, arm, dt), h, control.ss2tf(b["c_m"]))
     elif name == "L_o_M":
-        # [M_tb, θ_mot] → M_tb − G_ref⁻¹F θ_mot on the one plant
-        comb = control.series(control.append(_gain(1.0, dt), b["g_inv_f"]), _gain([[1.0, -1.0]], dt))
+        # [M_tb, θ_mot] → H M_tb − G_ref⁻¹F θ_mot on the one plant
+        comb = control.series(
+            control.append(feedback_filter(p, dt), b["g_inv_f"]), _gain([[1.0, -1.0]], dt)
+        )
         lp = control.series(pl, comb, b["c_m"])
     elif name == "L_in_theta":
         lp = control.series(p_th, b["c_th"], _gain(-1.0, dt))

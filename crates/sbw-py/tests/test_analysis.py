@@ -42,7 +42,7 @@ _T = TypeVar("_T")
 LOOPS = ["L_O", "L_in_M", "L_o_M", "L_in_theta", "L_o_theta"]
 ARMS = ["none", "rigid"]
 SETTINGS = [("continuous", 0), ("discrete", 0), ("discrete", 1)]
-PRESETS = ["start", "chugh2018"]
+PRESETS = ["start", "chugh2018", "rig"]
 DB_3 = 20.0 * math.log10(1.0 / math.sqrt(2.0))  # SPEC §5: |T(0)|/√2
 
 PM_TOL_DEG = 0.5

@@ -167,3 +167,52 @@ def test_huge_int_is_a_value_error_not_a_crash(start: Any) -> None:
     start["c_tb"] = 10**400
     with pytest.raises(ValueError, match="`c_tb`"):
         sbw.validate(start)
+
+
+# ---- the optional torque feedback filter H (gains.torque.filter) ----------
+
+
+def test_rig_preset_carries_a_feedback_lowpass_and_round_trips() -> None:
+    p = sbw.preset("rig")
+    h = p["gains"]["torque"]["filter"]
+    assert h["kind"] == "lowpass" and set(h) == {"kind", "omega", "zeta"}
+    sbw.validate(p)
+    assert sbw.params_from_toml(sbw_toml(p)) == p
+    # Without one, the dict has no `filter` key (the paper's H = 1).
+    assert "filter" not in sbw.preset("chugh2018")["gains"]["torque"]
+
+
+def sbw_toml(p: Any) -> str:
+    """The TOML of ``p`` written here (independent of sbw's writer)."""
+    import json
+
+    def val(v: Any) -> str:
+        return json.dumps(v) if not isinstance(v, list) else "[" + ", ".join(map(repr, v)) + "]"
+
+    top = [f"{k} = {val(v)}" for k, v in p.items() if not isinstance(v, dict)]
+    out = top + ["[reference]"] + [f"{k} = {val(v)}" for k, v in p["reference"].items()]
+    t = p["gains"]["torque"]
+    out += ["[gains.torque]"] + [f"{k} = {val(v)}" for k, v in t.items() if k != "filter"]
+    if "filter" in t:
+        out += ["[gains.torque.filter]"] + [f"{k} = {val(v)}" for k, v in t["filter"].items()]
+    out += ["[gains.position]"] + [f"{k} = {val(v)}" for k, v in p["gains"]["position"].items()]
+    return "\n".join(out) + "\n"
+
+
+@pytest.mark.parametrize(
+    ("filt", "exc", "match"),
+    [
+        ({"kind": "bandstop", "omega": 300.0}, ValueError, "unknown kind \"bandstop\""),
+        ({"kind": "lowpass", "omega": 300.0}, ValueError, "missing key `gains.torque.filter.zeta`"),
+        ({"kind": "lowpass", "omega": 300.0, "zeta": 0.7, "zeta_p": 0.5}, ValueError, "does not belong"),
+        ({"kind": "notch", "omega": 300.0, "zeta_z": 0.1, "zeta_p": 0.5, "q": 1}, ValueError, "unknown key"),
+        ({"kind": "lowpass", "omega": 4000.0, "zeta": 0.7}, ValueError, "gains.torque.filter.omega"),
+        ({"kind": "notch", "omega": 300.0, "zeta_z": 0.1, "zeta_p": 0.0}, ValueError, "zeta_p"),
+        ({"kind": 3, "omega": 300.0, "zeta": 0.7}, TypeError, "must be a str"),
+    ],
+)
+def test_bad_feedback_filters_name_the_key(filt: Any, exc: type, match: str) -> None:
+    p = sbw.preset("chugh2018")
+    p["gains"]["torque"]["filter"] = filt
+    with pytest.raises(exc, match=match):
+        sbw.validate(p)

@@ -549,3 +549,32 @@ def test_an_implausible_measurement_faults_and_ramps_to_zero(start: Any) -> None
     assert r["controller.fault"][-1] == 1.0 and not r["controller.fault"][:100].any()
     assert r["command.m_mot"][-1] == 0.0
     assert all(np.isfinite(v).all() for v in r.values())
+
+
+@pytest.mark.parametrize(
+    "filt",
+    [
+        {"kind": "lowpass", "omega": 110.0, "zeta": 1.49},
+        {"kind": "notch", "omega": 430.0, "zeta_z": 0.05, "zeta_p": 0.5},
+    ],
+)
+def test_torque_error_is_reference_minus_filtered_m_tb(filt: Any) -> None:
+    """The controller's logged error is ``M_tb,ref − H M_tb`` with ``H``
+    realised here by scipy: the bilinear transform pre-warped at ``ω``
+    (``fs' = ω/(2 tan(ωT/2))``), stepped by ``lfilter`` over the measured
+    ``M_tb`` — a second realisation of the firmware's state-variable filter."""
+    import scipy.signal as sig
+
+    p = sbw.preset("chugh2018")
+    p["gains"]["torque"]["filter"] = filt
+    r = sbw.simulate(p, "torque", "impedance", "multisine", 2.0)
+    w, dt = filt["omega"], p["ts"]
+    if filt["kind"] == "lowpass":
+        num, den = [w * w], [1.0, 2.0 * filt["zeta"] * w, w * w]
+    else:
+        num, den = [1.0, 2.0 * filt["zeta_z"] * w, w * w], [1.0, 2.0 * filt["zeta_p"] * w, w * w]
+    b, a = sig.bilinear(num, den, fs=w / (2.0 * np.tan(w * dt / 2.0)))
+    h_m_tb = sig.lfilter(b, a, r["measurement.m_tb"])
+    want = r["controller.reference"] - h_m_tb
+    # f64 state-variable filter vs direct form: round-off only.
+    assert np.max(np.abs(r["controller.error"] - want)) <= 1e-9 * np.max(np.abs(want))

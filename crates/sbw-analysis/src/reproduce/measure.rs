@@ -16,10 +16,15 @@ use crate::margins::loop_margins;
 use crate::tune::C_ARM_GRID;
 use crate::{AnalysisError, Arm, Domain};
 
-/// The R5 example gains `K_p,θ = 30, K_d,θ = 2, K_i = K_d2 = 0`.
+/// The R5 example of Fig. 5: gains `K_p,θ = 30, K_d,θ = 2, K_i = K_d2 =
+/// 0` with the paper's `T_f = 5 ms` (`ω_f = 200 rad/s`, `D_f = 1`), as the
+/// claim states it — a preset with another F (the rig's) is judged at the
+/// paper's.
 #[must_use]
 pub fn with_fig5_gains(p: &Params) -> Params {
     let mut q = *p;
+    q.reference.omega_f = 200.0;
+    q.reference.d_f = 1.0;
     q.gains.position.kp = 30.0;
     q.gains.position.kd = 2.0;
     q.gains.position.ki = 0.0;
@@ -244,15 +249,51 @@ pub fn tracking_deviation(
     Ok(out)
 }
 
-/// R2's unity band: `|H|` within ±1 dB \[dB\].
-pub const R2_DB: f64 = 1.0;
-/// R2 is met when `|H|` leaves [`R2_DB`] in this range \[Hz\] ("above 2 Hz",
+/// Length of the simulated runs of [`time_tracking_error`] \[s\].
+pub const R8_SIM_SECONDS: f64 = 20.0;
+
+/// R8's time-domain part: the RMS tracking error `θ_mot − G_ref M_tb` in
+/// percent of the RMS reference, `[open, torque, position]`, from a
+/// simulated run per controller with `sbw simulate`'s default scenario
+/// (hands on with the arm impedance (4), the 0.2–10 Hz multisine, exact
+/// ZOH plant at 1 kHz, no delay, seed 0) of [`R8_SIM_SECONDS`].
+pub fn time_tracking_error(p: &Params) -> Result<[f64; 3], AnalysisError> {
+    use crate::sim::scenario::ControllerChoice;
+    let mut out = [0.0; 3];
+    for (k, controller) in [
+        ControllerChoice::Open,
+        ControllerChoice::Torque,
+        ControllerChoice::Position,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let sc = crate::sim::Scenario {
+            controller,
+            duration: R8_SIM_SECONDS,
+            ..crate::sim::Scenario::default()
+        };
+        let bad = AnalysisError::Unsupported {
+            what: "the R8 simulation could not be built or measured",
+        };
+        let mut sim = sc.build::<f64>(p).map_err(|_| bad)?;
+        let trace = crate::sim::run(&mut sim, sc.periods(p.ts), |_, _| {}, |_, _| {});
+        let m = crate::sim::metrics(&trace, p).map_err(|_| bad)?;
+        out[k] = 100.0 * m.rms_tracking_error / m.rms_reference;
+    }
+    Ok(out)
+}
+
+/// The magnitude band of [`super::UNITY_TOL`] in dB: `||H| − 1| ≤ 0.1` is
+/// `−0.92 … +0.83 dB`; the larger side \[dB\] (reported, not judged).
+pub const R2_DB: f64 = 0.8278537031645007;
+/// R2 is met when (10) leaves unity in this range \[Hz\] ("above 2 Hz",
 /// and before the pinion mode's 3 Hz).
 pub const R2_HZ: (f64, f64) = (2.0, 3.0);
 
 /// Where the open-loop reference haptic function (10) leaves unity, on an
 /// 801-point log grid over 0.1–50 Hz: `(magnitude, complex)`, the first
-/// frequency \[Hz\] with `|20 log10 |H|| > R2_DB` (as Fig. 6(c) plots it)
+/// frequency \[Hz\] with `||H| − 1| > 0.1` (as Fig. 6(c) plots it)
 /// and the first with `|H − 1| > 0.1` (phase included); NaN when never.
 pub fn r2_departure(p: &Params) -> Result<(f64, f64), AnalysisError> {
     let (mut leave, mut leave_c) = (f64::NAN, f64::NAN);
@@ -262,7 +303,7 @@ pub fn r2_departure(p: &Params) -> Result<(f64, f64), AnalysisError> {
         if leave_c.is_nan() && (t.haptic - nalgebra::Complex::new(1.0, 0.0)).norm() > 0.1 {
             leave_c = hz;
         }
-        if (20.0 * t.haptic.norm().log10()).abs() > R2_DB {
+        if (t.haptic.norm() - 1.0).abs() > super::UNITY_TOL {
             leave = hz;
             break;
         }

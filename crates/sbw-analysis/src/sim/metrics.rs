@@ -59,6 +59,13 @@ pub struct Metrics {
     pub peak_torque: f64,
     /// RMS `M_mot` \[Nm\].
     pub rms_torque: f64,
+    /// RMS of the command's content above [`HF_HZ`] \[Nm\] (Welch PSD,
+    /// 1024-sample Hann segments, integrated over the bins above
+    /// [`HF_HZ`]): a limit cycle or a buzz the driver feels; the driver's
+    /// own excitation ends at 10 Hz.
+    pub hf_command_rms: f64,
+    /// Peak `|M_mot|` after the first [`SETTLE_S`] \[Nm\]: the steady state.
+    pub steady_peak_torque: f64,
     /// Fraction of periods with a limited command.
     pub saturation_fraction: f64,
     /// A fault latched during the run.
@@ -125,6 +132,30 @@ fn deviation(
     Ok(out)
 }
 
+/// The corner of [`Metrics::hf_command_rms`] \[Hz\].
+pub const HF_HZ: f64 = 40.0;
+
+/// The start-up time [`Metrics::steady_peak_torque`] leaves out \[s\].
+pub const SETTLE_S: f64 = 1.0;
+
+/// RMS of `x`'s content above `hz` (Welch PSD integrated over the bins
+/// above `hz`; sampled at `fs`). 0 for a run shorter than one segment.
+pub fn band_rms_above(x: &[f64], fs: f64, hz: f64) -> Result<f64, SysIdError> {
+    let nperseg = 1024usize;
+    if x.len() < nperseg {
+        return Ok(0.0);
+    }
+    let (f, pxx) = crate::sysid::welch::welch(x, &Welch::new(fs, nperseg))?;
+    let df = fs / nperseg as f64;
+    let power: f64 = f
+        .iter()
+        .zip(&pxx)
+        .filter(|(f, _)| **f > hz)
+        .map(|(_, p)| p * df)
+        .sum();
+    Ok(power.sqrt())
+}
+
 /// Compute the metrics of `trace`, a run with parameters `p`.
 pub fn metrics(trace: &Trace, p: &Params) -> Result<Metrics, SysIdError> {
     let r = Reference::new(&p.reference).map_err(|_| SysIdError::InvalidOption {
@@ -170,6 +201,11 @@ pub fn metrics(trace: &Trace, p: &Params) -> Result<Metrics, SysIdError> {
         rms_tracking_error: rms(&err),
         rms_reference: rms(&reference),
         peak_torque: cmd.iter().fold(0.0, |m, v| m.max(v.abs())),
+        hf_command_rms: band_rms_above(cmd, fs, HF_HZ)?,
+        steady_peak_torque: cmd
+            .iter()
+            .skip((SETTLE_S * fs).round() as usize)
+            .fold(0.0, |m, v| m.max(v.abs())),
         rms_torque: rms(cmd),
         saturation_fraction: saturated.iter().filter(|&&s| s > 0.5).count() as f64
             / saturated.len().max(1) as f64,

@@ -170,6 +170,7 @@ use crate::Real;
 pub mod actuator;
 mod controller;
 mod error;
+pub mod feedback;
 pub mod integrator;
 pub mod limits;
 pub mod measurement;

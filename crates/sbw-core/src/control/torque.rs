@@ -58,9 +58,11 @@
 //! ```
 
 use super::error::ControlError;
+use super::feedback::MtbFilter;
 use super::limits::Limits;
+use super::measurement::Measurement;
 use super::stage::{pi_controller, Pi, Stage};
-use super::tracking::{TorqueReference, Tracking};
+use super::tracking::{Filters, Inputs, TorqueReference, Tracking};
 use crate::params::Params;
 use crate::reference::Reference;
 use crate::Real;
@@ -68,8 +70,8 @@ use crate::Real;
 /// The torque controller (13) (module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct TorqueControl<T: Real> {
-    /// `G_ref⁻¹F`, tracked while inactive.
-    filters: Tracking<T, TorqueReference<T>>,
+    /// `G_ref⁻¹F` and the optional `H` on `M_tb`, tracked while inactive.
+    filters: Tracking<T, TorqueFilters<T>>,
     /// `K_p,M + K_i,M/s` with anti-windup and the switch fade-in.
     pi: Pi<T>,
     /// Fault ramp, plausibility, actuator, transfer offset.
@@ -78,17 +80,51 @@ pub struct TorqueControl<T: Real> {
 
 impl<T: Real> TorqueControl<T> {
     /// Validate `p` and `l` and compute the coefficients (f64 design,
-    /// rounded once to `T`); gains from `p.gains.torque`.
+    /// rounded once to `T`); gains and the optional feedback filter from
+    /// `p.gains.torque`.
     pub fn try_new(p: &Params, l: &Limits) -> Result<Self, ControlError> {
         p.validate()?;
         let stage = Stage::new(l, p.ts)?;
         let (_, g_inv_f) = Reference::new(&p.reference)?.realise::<T>(p.ts)?;
         let g = p.gains.torque;
+        let filters = TorqueFilters {
+            reference: TorqueReference::new(g_inv_f),
+            m_tb: MtbFilter::new(g.filter.as_ref(), p.ts)?,
+        };
         Ok(TorqueControl {
-            filters: Tracking::new(TorqueReference::new(g_inv_f)),
+            filters: Tracking::new(filters),
             pi: Pi::new(g.kp, g.ki, l, p.ts),
             stage,
         })
+    }
+}
+
+/// The higher level (9) and the optional feedback filter `H`: the error
+/// of the law is `M_tb,ref − H M_tb` (`H = 1`, the paper's (13), without a
+/// filter; see [`crate::params::FeedbackFilter`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TorqueFilters<T: Real> {
+    reference: TorqueReference<T>,
+    m_tb: MtbFilter<T>,
+}
+
+impl<T: Real> Filters<T> for TorqueFilters<T> {
+    #[inline]
+    fn process(&mut self, m: &Measurement<T>) -> Inputs<T> {
+        let mut x = self.reference.process(m);
+        // Without a filter this is `M_tb,ref − M_tb` bit for bit.
+        x.error = x.reference - self.m_tb.process(m.m_tb);
+        x
+    }
+
+    fn settle(&mut self, m: &Measurement<T>) {
+        self.reference.settle(m);
+        self.m_tb.settle(m.m_tb);
+    }
+
+    fn reset(&mut self) {
+        self.reference.reset();
+        self.m_tb.reset();
     }
 }
 

@@ -23,7 +23,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{
-    ArmParams, Gains, ParamError, Params, PlantParams, PositionGains, ReferenceParams, TorqueGains,
+    ArmParams, FeedbackFilter, Gains, ParamError, Params, PlantParams, PositionGains,
+    ReferenceParams, TorqueGains,
 };
 
 #[derive(Serialize, Deserialize)]
@@ -40,6 +41,83 @@ struct FileReference {
 struct FileTorque {
     kp: f64,
     ki: f64,
+    /// `[gains.torque.filter]`, optional: absent is the paper's plain PI.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    filter: Option<FileFilter>,
+}
+
+/// `[gains.torque.filter]`: `kind = "lowpass"` with `omega`, `zeta`, or
+/// `kind = "notch"` with `omega`, `zeta_z`, `zeta_p`
+/// ([`FeedbackFilter`]). A key of the other kind is an error.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileFilter {
+    kind: String,
+    omega: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    zeta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    zeta_z: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    zeta_p: Option<f64>,
+}
+
+impl From<&FeedbackFilter> for FileFilter {
+    fn from(h: &FeedbackFilter) -> Self {
+        let (zeta, zeta_z, zeta_p) = match *h {
+            FeedbackFilter::LowPass { zeta, .. } => (Some(zeta), None, None),
+            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => (None, Some(zeta_z), Some(zeta_p)),
+        };
+        FileFilter {
+            kind: h.kind().to_string(),
+            omega: h.omega(),
+            zeta,
+            zeta_z,
+            zeta_p,
+        }
+    }
+}
+
+impl FileFilter {
+    /// The filter, or the message naming what is missing or misplaced.
+    fn to_filter(&self) -> Result<FeedbackFilter, String> {
+        let key = |name: &str, v: Option<f64>| {
+            v.ok_or_else(|| {
+                format!(
+                    "gains.torque.filter: kind = \"{}\" needs the key `{name}`",
+                    self.kind
+                )
+            })
+        };
+        let stray = |name: &str, v: Option<f64>| match v {
+            Some(_) => Err(format!(
+                "gains.torque.filter: `{name}` does not belong to kind = \"{}\"",
+                self.kind
+            )),
+            None => Ok(()),
+        };
+        match self.kind.as_str() {
+            "lowpass" => {
+                stray("zeta_z", self.zeta_z)?;
+                stray("zeta_p", self.zeta_p)?;
+                Ok(FeedbackFilter::LowPass {
+                    omega: self.omega,
+                    zeta: key("zeta", self.zeta)?,
+                })
+            }
+            "notch" => {
+                stray("zeta", self.zeta)?;
+                Ok(FeedbackFilter::Notch {
+                    omega: self.omega,
+                    zeta_z: key("zeta_z", self.zeta_z)?,
+                    zeta_p: key("zeta_p", self.zeta_p)?,
+                })
+            }
+            other => Err(format!(
+                "gains.torque.filter.kind: unknown kind \"{other}\" (expected \"lowpass\" or \"notch\")"
+            )),
+        }
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -98,6 +176,7 @@ impl From<&Params> for FileParams {
                 torque: FileTorque {
                     kp: p.gains.torque.kp,
                     ki: p.gains.torque.ki,
+                    filter: p.gains.torque.filter.as_ref().map(FileFilter::from),
                 },
                 position: FilePosition {
                     kp: p.gains.position.kp,
@@ -110,9 +189,14 @@ impl From<&Params> for FileParams {
     }
 }
 
-impl From<FileParams> for Params {
-    fn from(f: FileParams) -> Self {
-        Params {
+impl TryFrom<FileParams> for Params {
+    type Error = String;
+    fn try_from(f: FileParams) -> Result<Self, String> {
+        let filter = match &f.gains.torque.filter {
+            Some(h) => Some(h.to_filter()?),
+            None => None,
+        };
+        Ok(Params {
             plant: PlantParams {
                 j_s: f.j_s,
                 b_s: f.b_s,
@@ -136,6 +220,7 @@ impl From<FileParams> for Params {
                 torque: TorqueGains {
                     kp: f.gains.torque.kp,
                     ki: f.gains.torque.ki,
+                    filter,
                 },
                 position: PositionGains {
                     kp: f.gains.position.kp,
@@ -145,7 +230,7 @@ impl From<FileParams> for Params {
                 },
             },
             ts: f.ts,
-        }
+        })
     }
 }
 
@@ -214,7 +299,10 @@ fn parse(text: &str, path: &Path) -> Result<Params, ParamsFileError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    let p = Params::from(file);
+    let p = Params::try_from(file).map_err(|message| ParamsFileError::Parse {
+        path: path.to_path_buf(),
+        message,
+    })?;
     p.validate().map_err(|error| ParamsFileError::Invalid {
         path: path.to_path_buf(),
         error,
@@ -293,6 +381,53 @@ mod tests {
         let missing = Params::load(dir.join("nope.toml")).unwrap_err();
         assert!(matches!(missing, ParamsFileError::Io { .. }));
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn feedback_filter_round_trips_and_bad_tables_are_named() {
+        let mut p = Params::start();
+        assert!(!p.to_toml().contains("filter"), "absent means the plain PI");
+        for h in [
+            FeedbackFilter::LowPass {
+                omega: 300.0,
+                zeta: 0.7,
+            },
+            FeedbackFilter::Notch {
+                omega: 430.0,
+                zeta_z: 0.05,
+                zeta_p: 0.5,
+            },
+        ] {
+            p.gains.torque.filter = Some(h);
+            let text = p.to_toml();
+            assert!(text.contains("[gains.torque.filter]"), "{text}");
+            assert_eq!(Params::from_toml(&text).unwrap(), p);
+        }
+        let text = p.to_toml();
+        let cases = [
+            (text.replace("zeta_p = 0.5\n", ""), "needs the key `zeta_p`"),
+            (
+                text.replace("\"notch\"", "\"bandstop\""),
+                "unknown kind \"bandstop\"",
+            ),
+            (
+                text.replace("\"notch\"", "\"lowpass\""),
+                "`zeta_z` does not belong to kind = \"lowpass\"",
+            ),
+            (text.replace("zeta_p = 0.5", "zeta_q = 0.5"), "zeta_q"),
+            (
+                text.replace("omega = 430.0", "omega = 3500.0"),
+                "gains.torque.filter.omega` is at or above the Nyquist",
+            ),
+            (
+                text.replace("zeta_p = 0.5", "zeta_p = -0.5"),
+                "gains.torque.filter.zeta_p` must be > 0",
+            ),
+        ];
+        for (bad, want) in cases {
+            let e = Params::from_toml(&bad).unwrap_err().to_string();
+            assert!(e.contains(want), "{want}: {e}");
+        }
     }
 
     #[test]

@@ -70,13 +70,117 @@ pub struct ReferenceParams {
     pub d_f: f64,
 }
 
-/// Torque-controller gains of `G_Fb,M = K_p,M + K_i,M / s` (13).
+/// Torque-controller gains of `G_Fb,M = K_p,M + K_i,M / s` (13), and the
+/// optional filter `H` on the measured torsion-bar torque.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TorqueGains {
     /// K_p,M \[-\], ≥ 0.
     pub kp: f64,
     /// K_i,M \[1/s\], ≥ 0.
     pub ki: f64,
+    /// `None`: the paper's plain PI (13) on `M_tb,ref − M_tb`. `Some`:
+    /// the law acts on `M_tb,ref − H M_tb` (**beyond the paper**; see
+    /// [`FeedbackFilter`]).
+    pub filter: Option<FeedbackFilter>,
+}
+
+/// A second-order filter `H(s)` on the measured torsion-bar torque of
+/// torque control, `M_mot = (K_p,M + K_i,M/s)(M_tb,ref − H M_tb)`
+/// (**beyond the paper**, whose law (13) has `H = 1`).
+///
+/// Why: the inner loop `L_in,M = C_M H P_tb` (20) gain-crosses on the
+/// lightly damped motor-side torsion-bar mode (`≈ √(c_tb/J_mot)`), where
+/// the ZOH's half period and one sample of bus delay take 50–70° of phase
+/// at 1 kHz. `H` either attenuates the loop above the wanted bandwidth
+/// (low-pass) or removes the mode's peak (notch), so that the PI keeps a
+/// useful bandwidth with margins at one sample of delay. `H(0) = 1`, so the
+/// static behaviour (`M_tb → M_tb,ref`) is the paper's.
+///
+/// Discrete: the bilinear transform pre-warped at `omega` (the corner or
+/// the notch lands exactly there), stepped as a state-variable filter
+/// ([`crate::filter::Svf`]) — the same coefficients the analysis uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FeedbackFilter {
+    /// `ω² / (s² + 2ζω s + ω²)`.
+    LowPass {
+        /// Corner ω \[rad/s\], > 0 and below π/T_s.
+        omega: f64,
+        /// Damping ratio ζ, > 0.
+        zeta: f64,
+    },
+    /// `(s² + 2ζ_z ω s + ω²) / (s² + 2ζ_p ω s + ω²)`: depth `ζ_z/ζ_p` at
+    /// ω, width set by `ζ_p`.
+    Notch {
+        /// Notch frequency ω \[rad/s\], > 0 and below π/T_s.
+        omega: f64,
+        /// Numerator damping ζ_z, ≥ 0 (0: a zero of transmission at ω).
+        zeta_z: f64,
+        /// Denominator damping ζ_p, > 0.
+        zeta_p: f64,
+    },
+}
+
+impl FeedbackFilter {
+    /// The TOML / Python name of the kind: `lowpass` or `notch`.
+    #[must_use]
+    pub const fn kind(&self) -> &'static str {
+        match self {
+            FeedbackFilter::LowPass { .. } => "lowpass",
+            FeedbackFilter::Notch { .. } => "notch",
+        }
+    }
+
+    /// The centre frequency ω \[rad/s\].
+    #[must_use]
+    pub const fn omega(&self) -> f64 {
+        match *self {
+            FeedbackFilter::LowPass { omega, .. } | FeedbackFilter::Notch { omega, .. } => omega,
+        }
+    }
+
+    /// `(num, den)` of `H(s)`, `[s², s¹, s⁰]` each.
+    #[must_use]
+    pub fn polynomials(&self) -> ([f64; 3], [f64; 3]) {
+        match *self {
+            FeedbackFilter::LowPass { omega, zeta } => (
+                [0.0, 0.0, omega * omega],
+                [1.0, 2.0 * zeta * omega, omega * omega],
+            ),
+            FeedbackFilter::Notch {
+                omega,
+                zeta_z,
+                zeta_p,
+            } => (
+                [1.0, 2.0 * zeta_z * omega, omega * omega],
+                [1.0, 2.0 * zeta_p * omega, omega * omega],
+            ),
+        }
+    }
+
+    /// Check every field (see [`ParamError`]); `ts` for the Nyquist bound.
+    pub fn validate(&self, ts: f64) -> Result<(), ParamError> {
+        match *self {
+            FeedbackFilter::LowPass { omega, zeta } => {
+                positive("gains.torque.filter.omega", omega)?;
+                positive("gains.torque.filter.zeta", zeta)?;
+            }
+            FeedbackFilter::Notch {
+                omega,
+                zeta_z,
+                zeta_p,
+            } => {
+                positive("gains.torque.filter.omega", omega)?;
+                non_negative("gains.torque.filter.zeta_z", zeta_z)?;
+                positive("gains.torque.filter.zeta_p", zeta_p)?;
+            }
+        }
+        if finite("ts", ts)? > 0.0 && self.omega() * ts >= core::f64::consts::PI {
+            return Err(ParamError::AboveNyquist {
+                field: "gains.torque.filter.omega",
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Position-controller gains of (29):
@@ -348,13 +452,20 @@ impl PositionGains {
 }
 
 /// Names of the built-in presets, for [`Params::preset`].
-pub const PRESETS: &[&str] = &["start", "chugh2018"];
+pub const PRESETS: &[&str] = &["start", "chugh2018", "rig"];
 
-/// The preset the `sbw` commands use when given neither `--params` nor
-/// `--preset`: the calibrated `chugh2018` (R1–R8 of the paper's figures
-/// but R9, and every loop stable in the 1 kHz discrete implementation).
-/// `start` is SPEC §7's uncalibrated starting point, whose torque loop is
-/// only marginally stable at 1 kHz with `K_p,M = 1`.
+/// The preset for a real rig, the one `sbw run` and `sbw demo` use by
+/// default: [`Params::rig`], stable with margins in the sampled loop with
+/// one sample of bus delay.
+pub const RIG_PRESET: &str = "rig";
+
+/// The preset the analysis commands (`sbw analyze`, `simulate`, `tune`,
+/// `identify`, `params`) use when given neither `--params` nor
+/// `--preset`: the calibrated `chugh2018`, the paper's continuous figures.
+/// Its sampled loop with one sample of delay is **unstable** (R10); the
+/// commands that drive a rig (`sbw run`, `sbw demo`) default to
+/// [`RIG_PRESET`] instead. `start` is SPEC §7's uncalibrated starting
+/// point.
 pub const DEFAULT_PRESET: &str = "chugh2018";
 
 impl Params {
@@ -383,7 +494,11 @@ impl Params {
                 0.06, 12.0, 1.2, 0.5, 2.5, 0.35, 0.6, 200.0, 1.0,
             ),
             gains: Gains {
-                torque: TorqueGains { kp: 1.0, ki: 110.0 },
+                torque: TorqueGains {
+                    kp: 1.0,
+                    ki: 110.0,
+                    filter: None,
+                },
                 position: PositionGains {
                     kp: 30.0,
                     kd: 2.0,
@@ -418,24 +533,31 @@ impl Params {
     /// L_o_M 30.8/30.1° (32); torque bandwidth 11.2/12.7 Hz (12);
     /// position bandwidth 9.8/4.6 Hz (10; 4 and 5); R5 drops 6.9 Hz / 9.3°
     /// (7 / 10); L_in_θ PM 75.0/42.2° (75/42); L_o_θ PM 71.0/70.1° (75);
-    /// (21), (23), (36), (38) hold (values: hands off / rigid arm). Every
-    /// loop is stable in the discrete implementation at 1 ms with no delay;
-    /// with one sample of command delay six loop settings are not (see
-    /// `docs/reproduction.md`, generated by `sbw analyze --preset chugh2018
-    /// --markdown docs/reproduction.md`). `c_arm`, `k_arm`, the reference
-    /// damping ratios (yaw 0.5, pinion 0.35, ζ_z 0.6), `ω_f = 200`,
-    /// `D_f = 1` and `T_s = 1 ms` are `start`'s.
+    /// (21), (23), (36), (38) hold (values: hands off / rigid arm).
+    /// `c_arm`, `k_arm`, the reference damping ratios (yaw 0.5, pinion
+    /// 0.35, ζ_z 0.6), `ω_f = 200`, `D_f = 1` and `T_s = 1 ms` are
+    /// `start`'s.
     ///
-    /// R2 (the open-loop haptic function (10) leaves unity above 2 Hz) is
-    /// met on its magnitude: `|H|` leaves ±1 dB at 2.3 Hz (the complex
-    /// distance `|H − 1|` exceeds 0.1 from 1.2 Hz; R2 was not in the
-    /// objective). R8 (Fig. 6: closed loop tracks `ω_mot` better than open
-    /// loop above 2 Hz, torque best) is met on the magnitude over the
-    /// driver's excitation range 2–5 Hz (`calibrate::tracking_rms`): RMS
-    /// deviation from `s G_ref` open 1.6 dB, torque 0.6 dB, position
-    /// 1.0 dB. In phase, and in magnitude over 5–10 Hz, the closed loops
-    /// do not beat the open loop on this plant (see the R8 row of
-    /// `docs/reproduction.md`).
+    /// Judged with the one tolerance rule of `docs/reproduction.md` (PM
+    /// ±3°, bandwidth ±1 Hz, unity `|H/H_ref − 1| ≤ 0.1`), R1, R4, R5, R7
+    /// are met; R3 is partly met (hands-off `L_in,M` PM 38.2°, 3.2° off),
+    /// R6 partly (`L_o,θ` 71.0 / 70.1°, 4.0 / 4.9° off), R2 partly ((10)
+    /// leaves unity in magnitude and phase at 1.21 Hz, below 2 Hz), R8
+    /// partly (the magnitude ordering over 2–5 Hz holds; with the phase,
+    /// and in the simulated time-domain tracking error — open 16.0 %,
+    /// torque 25.2 %, position 26.0 % — the open loop tracks best).
+    ///
+    /// **Not for a rig:** R10 fails. Without delay the discrete margins are
+    /// far below the continuous ones (`L_O` 22–23°, `L_in,M` 19–22°,
+    /// `L_o,M` 6.1–6.8°), and with one sample of command delay `L_O`,
+    /// `L_in,M` and `L_o,M` are unstable: `sbw simulate --delay 1` runs the
+    /// open loop and torque control in a ±7.5 Nm limit cycle (6.5 / 7.0 Nm
+    /// RMS above 40 Hz). Use [`Params::rig`] on hardware.
+    ///
+    /// Range edges: `b_s` = 0.5 (SPEC §7's maximum; (23) holds only
+    /// because of it), yaw 1.0 Hz (the minimum), pinion 3.0 Hz (the
+    /// maximum) — the search ended there; the paper gives no
+    /// values to say whether its rig is like that.
     #[must_use]
     pub fn chugh2018() -> Self {
         let j_mot = 4.769580e-3;
@@ -469,6 +591,7 @@ impl Params {
                 torque: TorqueGains {
                     kp: 9.267573e-1,
                     ki: 1.126107e2,
+                    filter: None,
                 },
                 position: PositionGains {
                     kp: 4.964613e1,
@@ -481,12 +604,73 @@ impl Params {
         }
     }
 
+    /// The robust rig preset: `chugh2018`'s plant, arm and reference
+    /// modes (the same rig and the same steering feel `G_ref`) with a
+    /// controller designed for the loop a rig runs — the exact-ZOH plant at
+    /// 1 kHz and **one sample of command delay** (a CAN round trip). Every
+    /// loop of SPEC §5, arm none and rigid, is stable at 0 and 1 sample of
+    /// delay with PM ≥ 33° and |GM| ≥ 7 dB, and contact stability (24)
+    /// holds in the sampled loop over `c_arm` 0–100 (R10; `chugh2018`
+    /// meets neither).
+    ///
+    /// What changes against `chugh2018`, and what it costs:
+    /// - `F` (8) at `ω_f = 85.0 rad/s`, `D_f = 1.21` (T_f = 11.8 ms, not
+    ///   the paper's 5 ms): `G_ref⁻¹F`'s high-frequency stiffness
+    ///   `J_ref ω_f²` is 5.5× lower, which takes `L_O` and `L_o,M` off the
+    ///   motor-side torsion-bar mode (≈ 69 Hz) where one sample of delay
+    ///   costs 37°. R1 (45° at T_f = 5 ms) is therefore not reproduced.
+    /// - Torque control gets the feedback low-pass `H` on `M_tb`
+    ///   (`ω = 110 rad/s`, `ζ = 1.49`; **beyond the paper**), with
+    ///   `K_p,M = 0.787`, `K_i,M = 99.4`: a plain PI (13) reaches R10's
+    ///   margins only at `K_p,M ≤ 0.2` (≈ 4 Hz bandwidth). Continuous torque
+    ///   bandwidth 14.1 / 15.3 Hz (none / rigid).
+    /// - Position gains `K_p,θ = 59.6`, `K_d,θ = 1.32`, `K_d2,θ = 0.0365`,
+    ///   `K_i,θ = 0.1` (the search's lower bound: an integral adds phase lag
+    ///   the delayed loop cannot afford; the position loop holds the wheel
+    ///   through `K_p,θ`).
+    ///
+    /// Range edges: `ζ` of `H` (1.49 of the searched 0.3–1.5) and `K_i,θ`
+    /// (0.1, the lower bound) sit at an edge of the search; the plant's
+    /// `b_s` = 0.5 (SPEC §7's maximum) is `chugh2018`'s.
+    ///
+    /// Provenance (2026-12-23): `sbw_analysis::calibrate::search` over
+    /// `RIG_DIMS` with `objective_rig` (the R1–R8 objective plus 100 × the
+    /// shortfall of every sampled loop against PM 33°, |GM| 7 dB), two
+    /// runs, 6000 evaluations at most; re-run with `cargo test -p
+    /// sbw-analysis --release run_rig_calibration -- --ignored
+    /// --nocapture`. `docs/reproduction.md` (`sbw analyze --preset rig`)
+    /// lists which of R1–R8 it keeps.
+    #[must_use]
+    pub fn rig() -> Self {
+        let mut p = Self::chugh2018();
+        p.reference.omega_f = 8.500720e1;
+        p.reference.d_f = 1.205416e0;
+        p.gains = Gains {
+            torque: TorqueGains {
+                kp: 7.867123e-1,
+                ki: 9.936871e1,
+                filter: Some(FeedbackFilter::LowPass {
+                    omega: 1.102159e2,
+                    zeta: 1.490599e0,
+                }),
+            },
+            position: PositionGains {
+                kp: 5.956029e1,
+                kd: 1.319790e0,
+                ki: 1.000000e-1,
+                kd2: 3.651740e-2,
+            },
+        };
+        p
+    }
+
     /// A built-in preset by name (see [`PRESETS`]).
     #[must_use]
     pub fn preset(name: &str) -> Option<Self> {
         match name {
             "start" => Some(Self::start()),
             "chugh2018" => Some(Self::chugh2018()),
+            "rig" => Some(Self::rig()),
             _ => None,
         }
     }
@@ -500,6 +684,9 @@ impl Params {
         self.gains.torque.validate()?;
         self.gains.position.validate()?;
         positive("ts", self.ts)?;
+        if let Some(f) = &self.gains.torque.filter {
+            f.validate(self.ts)?;
+        }
         if self.reference.omega_f * self.ts >= core::f64::consts::PI {
             return Err(ParamError::AboveNyquist {
                 field: "reference.omega_f",

@@ -1052,16 +1052,21 @@ def identify(
     """
 
 def targets(params: ParamsDict) -> list[dict[str, Any]]:
-    """The reproduction targets R1-R8 of SPEC §7 judged on a parameter set.
+    """The reproduction targets R1-R8 and R10 of SPEC §7 judged on a parameter set.
 
     The rows of ``sbw analyze``'s reproduction table (the paper's claim,
-    what ``params`` gives, whether it is met within tolerance), judged on
-    the continuous design as the paper's analysis is.
+    the criterion and its tolerance, what ``params`` gives, the status),
+    R1-R8 judged on the continuous design as the paper's analysis is, R10
+    on the sampled loop with 0 and 1 sample of command delay.
 
     Returns
     -------
     targets
-        list of dicts ``{"id", "paper", "reproduced", "met", "why_not"}``.
+        list of dicts ``{"id", "paper", "criterion", "tolerance",
+        "reproduced", "status", "met", "passed", "checks", "why_not"}``:
+        ``status`` is ``"met"``, ``"partly met"`` or ``"not met"``,
+        ``passed`` of ``checks`` parts hold, ``why_not`` lists the others
+        with their residuals.
 
     Raises
     ------

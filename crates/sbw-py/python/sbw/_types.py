@@ -14,6 +14,7 @@ import typing
 __all__ = [
     "ChirpExcitationDict",
     "ExcitationDict",
+    "FeedbackFilterDict",
     "GainsDict",
     "MultisineExcitationDict",
     "NoiseExcitationDict",
@@ -39,11 +40,30 @@ class ReferenceDict(typing.TypedDict):
     """Damping ratio of F (default 1)."""
 
 
-class TorqueGainsDict(typing.TypedDict):
-    """``G_Fb,M = kp + ki/s`` (13)."""
+class FeedbackFilterDict(typing.TypedDict, total=False):
+    """The optional filter ``H`` on the measured ``M_tb`` of torque control
+    (beyond the paper): ``{"kind": "lowpass", "omega", "zeta"}`` for
+    ``ω²/(s² + 2ζω s + ω²)`` or ``{"kind": "notch", "omega", "zeta_z",
+    "zeta_p"}`` for ``(s² + 2ζ_z ω s + ω²)/(s² + 2ζ_p ω s + ω²)``; ``omega``
+    in rad/s below π/T_s."""
 
+    kind: typing.Literal["lowpass", "notch"]
+    omega: float
+    zeta: float
+    zeta_z: float
+    zeta_p: float
+
+
+class _TorqueGainsRequired(typing.TypedDict):
     kp: float
     ki: float
+
+
+class TorqueGainsDict(_TorqueGainsRequired, total=False):
+    """``G_Fb,M = kp + ki/s`` (13) on ``M_tb,ref − H M_tb``; ``filter``
+    (``H``) is optional, absent is the paper's ``H = 1``."""
+
+    filter: FeedbackFilterDict
 
 
 class PositionGainsDict(typing.TypedDict):

@@ -266,13 +266,16 @@ def markdown(p: Any, source: str, ident: list[dict[str, Any]]) -> str:
         "",
     ]
     targets = sbw.targets(p)
-    met = sum(t["met"] for t in targets)
-    lines += [f"## Targets ({met} of {len(targets)} met)", "",
-              "| target | paper | reproduced | met | why not |", "|---|---|---|---|---|"]
+    count = {st: sum(t["status"] == st for t in targets) for st in ("met", "partly met", "not met")}
+    lines += [f"## Targets ({count['met']} met, {count['partly met']} partly met, "
+              f"{count['not met']} not met of {len(targets)})", "",
+              "| target | paper | criterion | tolerance | reproduced | status | not met (residuals) |",
+              "|---|---|---|---|---|---|---|"]
     cell = lambda s: str(s).replace("|", "\\|")  # noqa: E731
     for t in targets:
-        lines.append(f"| {t['id']} | {cell(t['paper'])} | {cell(t['reproduced'])} | "
-                     f"{'yes' if t['met'] else 'no'} | {cell(t['why_not'])} |")
+        lines.append(f"| {t['id']} | {cell(t['paper'])} | {cell(t['criterion'])} | "
+                     f"{cell(t['tolerance'])} | {cell(t['reproduced'])} | "
+                     f"{t['status']} ({t['passed']} of {t['checks']}) | {cell(t['why_not'])} |")
     lines += ["", "## Loop margins", "",
               "PM: smallest over all gain crossovers (SPEC §5); GM `-`: no phase crossover (infinite).",
               "",
