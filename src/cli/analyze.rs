@@ -534,10 +534,8 @@ fn markdown(
         "\nHistory: R2 was judged first on |H − 1| > 0.1 and later on the magnitude alone (±1 dB); \
          R8 first on the complex deviation over 2–10 Hz and later on the magnitude over 2–5 Hz. Each \
          change came after the criterion had failed, with no parameter changed. Both are now judged in \
-         the paper's terms with every part reported. R5 uses the implementation's second-order F on the \
-         finite-stiffness plant, not (32)'s K_d s/(1 + T_f s) on a stiff bar (`sbw analyze --sweep fig5-32` \
-         gives that form). R9 (identification) is checked by the identification tests and `sbw identify`, \
-         not in this table. The torque feedback filter H on M_tb (`gains.torque.filter`), where a preset \
+         the paper's terms with every part reported. R5 is judged with the implementation's second-order F on the finite-stiffness plant; (32)'s K_d s/(1 + T_f s) on a stiff bar (`sbw_analysis::sweeps::fig5_eq32`) is listed beside it, not judged. R9 runs the three identification tests on simulated logs of the parameter set (`sbw_analysis::reproduce::ident`). \
+         The torque feedback filter H on M_tb (`gains.torque.filter`), where a preset \
          has one, goes beyond the paper.\n"
     );
     let _ = writeln!(s, "## Parameters\n");

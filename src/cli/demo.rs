@@ -99,22 +99,51 @@ fn print_table(rows: &[(&str, sim::Metrics)]) {
         "Deviations: RMS over the bins with coherence ≥ 0.95 (magnitude |dB|, phase degrees)."
     );
     println!("RMS err: θ_mot − G_ref·M_tb in the time domain, in % of the reference angle.");
-    // R8 on the simulated data: the ω_mot magnitude over the driver's
-    // excitation range above 2 Hz (the 2–5 Hz band).
-    let mag = |name: &str| {
+    // R8 on the simulated data, in its three parts (the reproduction
+    // table's, docs/reproduction.md): ω_mot over the driver's excitation
+    // range above 2 Hz (the 2–5 Hz band) in (a) magnitude and (b) magnitude
+    // and phase, and (c) the time-domain tracking error; each ordered
+    // open > position > torque.
+    let get = |name: &str, f: fn(&sim::Metrics) -> f64| {
         rows.iter()
             .find(|(n, _)| *n == name)
-            .map_or(f64::NAN, |(_, m)| m.omega[1].mag_db)
+            .map_or(f64::NAN, |(_, m)| f(m))
     };
-    let (o, t, q) = (mag("open"), mag("torque"), mag("position"));
-    let holds = t < q && q < o;
+    type Part = (&'static str, fn(&sim::Metrics) -> f64, &'static str);
+    let parts: [Part; 3] = [
+        ("(a) ω_mot 2–5 Hz magnitude", |m| m.omega[1].mag_db, "dB"),
+        (
+            "(b) ω_mot 2–5 Hz magnitude and phase",
+            |m| {
+                let d = &m.omega[1];
+                let l = d.mag_db * core::f64::consts::LN_10 / 20.0;
+                (l * l + d.phase_deg.to_radians().powi(2)).sqrt()
+            },
+            "",
+        ),
+        (
+            "(c) time-domain tracking error",
+            |m| 100.0 * m.rms_tracking_error / m.rms_reference,
+            "%",
+        ),
+    ];
     println!();
+    let mut held = 0;
+    for (what, f, unit) in parts {
+        let (o, t, q) = (get("open", f), get("torque", f), get("position", f));
+        let holds = t < q && q < o;
+        held += usize::from(holds);
+        println!(
+            "R8 {what}: open {o:.2}, position {q:.2}, torque {t:.2} {unit} → {}",
+            if holds { "holds" } else { "does NOT hold" }
+        );
+    }
     println!(
-        "R8 (ω_mot, 2–5 Hz, magnitude): torque {t:.2} dB, position {q:.2} dB, open loop {o:.2} dB → {}",
-        if holds {
-            "closed loop tracks the reference better than open loop, torque control best"
-        } else {
-            "the paper's ordering (torque < position < open) does NOT hold on these parameters"
+        "R8 (closed loop tracks better than open loop, torque best): {}",
+        match held {
+            3 => "met",
+            0 => "not met",
+            _ => "partly met",
         }
     );
 }

@@ -176,6 +176,52 @@ pub fn fig6(p: &Params, arm: Arm, hz: &[f64]) -> Result<Fig6, AnalysisError> {
     Ok(f)
 }
 
+/// Fig. 5 in the form of (32): the position inner loop of a stiff torsion
+/// bar, `θ_mot/M_mot = −1/(J_sys s² + b_sys s)` with `J_sys = J_s + J_arm +
+/// J_mot`, `b_sys = b_s + b_mot`, and `G_Fb,θ = −(K_d,θ s/(1 + T_f s) +
+/// K_p,θ)` at the paper's `T_f` = 5 ms:
+///
+/// `L = (K_p + s (K_p T_f + K_d)) / ((1 + T_f s)(J_sys s² + b_sys s))` (32).
+///
+/// Returns `[(bandwidth Hz, PM deg); [J_arm = 0, J_arm = p.arm.j_arm]]`
+/// (continuous; bandwidth of `L/(1 + L)` by SPEC §5's rule). The judged R5
+/// uses the implementation's second-order F on the finite-stiffness plant
+/// instead ([`crate::reproduce::metrics`]); this is the paper's own model,
+/// reported beside it.
+pub fn fig5_eq32(p: &Params, kp: f64, kd: f64) -> Result<[(f64, f64); 2], AnalysisError> {
+    use nalgebra::DMatrix;
+    p.validate()?;
+    let tf = 5e-3;
+    let b_sys = p.plant.b_s + p.plant.b_mot;
+    let mut out = [(0.0, 0.0); 2];
+    for (i, j_arm) in [0.0, p.arm.j_arm].into_iter().enumerate() {
+        let j_sys = p.plant.j_s + j_arm + p.plant.j_mot;
+        // Controller K_p + K_d s/(1 + T_f s) = (K_p + K_d/T_f) − (K_d/T_f)/(1 + T_f s):
+        // ẋ = (u − x)/T_f, y = (K_p + K_d/T_f) u − (K_d/T_f) x.
+        let c = crate::lti::Lti::new(
+            DMatrix::from_element(1, 1, -1.0 / tf),
+            DMatrix::from_element(1, 1, 1.0 / tf),
+            DMatrix::from_element(1, 1, -kd / tf),
+            DMatrix::from_element(1, 1, kp + kd / tf),
+            None,
+        )?;
+        // Stiff plant (with the two minus signs folded): 1/(J_sys s² + b_sys s).
+        let plant = crate::lti::Lti::new(
+            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, -b_sys / j_sys]),
+            DMatrix::from_row_slice(2, 1, &[0.0, 1.0 / j_sys]),
+            DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+            DMatrix::zeros(1, 1),
+            None,
+        )?;
+        let l = plant.series(&c)?;
+        let m = crate::margins::margins(&l)?;
+        let bw = crate::bandwidth::bandwidth_of(&l.unity_feedback()?)?;
+        let hz = bw.map_or(f64::NAN, |w| w / (2.0 * core::f64::consts::PI));
+        out[i] = (hz, m.pm_deg.unwrap_or(f64::NAN));
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,5 +256,49 @@ mod tests {
         .unwrap();
         assert_eq!(t[0], bt.hz.unwrap());
         assert!(q[0] > 0.0);
+    }
+
+    /// (32) evaluated from its formula: the crossover by bisection on
+    /// `|L(jω)| = 1`, the PM `180° + ∠L`, the bandwidth where
+    /// `|L/(1 + L)| = 1/√2` — a second realisation of `fig5_eq32`.
+    #[test]
+    fn fig5_eq32_matches_the_formula_of_32() {
+        use nalgebra::Complex;
+        let p = Params::chugh2018();
+        let (kp, kd, tf) = (30.0, 2.0, 5e-3);
+        let got = fig5_eq32(&p, kp, kd).unwrap();
+        for (i, j_arm) in [0.0, p.arm.j_arm].into_iter().enumerate() {
+            let j = p.plant.j_s + j_arm + p.plant.j_mot;
+            let b = p.plant.b_s + p.plant.b_mot;
+            let l = |w: f64| {
+                Complex::new(kp, w * (kp * tf + kd))
+                    / Complex::new(-(b * tf + j) * w * w, w * (b - j * tf * w * w))
+            };
+            let bisect = |f: &dyn Fn(f64) -> f64| {
+                let (mut lo, mut hi) = (1.0f64, 1e4f64);
+                for _ in 0..200 {
+                    let mid = (lo * hi).sqrt();
+                    if f(mid) > 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                lo
+            };
+            let wc = bisect(&|w| l(w).norm() - 1.0);
+            let pm = 180.0 + l(wc).arg().to_degrees();
+            let wb = bisect(&|w| {
+                let t = l(w) / (Complex::new(1.0, 0.0) + l(w));
+                t.norm() - core::f64::consts::FRAC_1_SQRT_2
+            });
+            assert!((got[i].1 - pm).abs() < 1e-6, "{i}: PM {} vs {pm}", got[i].1);
+            let bw = wb / (2.0 * core::f64::consts::PI);
+            assert!(
+                (got[i].0 / bw - 1.0).abs() < 1e-6,
+                "{i}: bandwidth {} vs {bw}",
+                got[i].0
+            );
+        }
     }
 }

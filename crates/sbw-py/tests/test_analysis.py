@@ -118,7 +118,11 @@ def test_freqresp_is_that_of_the_returned_state_space(
     assert rel(got, np.asarray(sys(x)).reshape(-1)) <= tol
 
 
-@each("preset", "domain,delay", "arm")
+# Only where L_in_M is low-order: the rig preset's feedback filter H adds two
+# states, and scipy's polynomial conversion then loses 5e-5 (measured); its
+# L_in_M is checked against python-control's state-space evaluation above
+# and the independent model below.
+@each(("preset", ["start", "chugh2018"]), "domain,delay", "arm")
 def test_freqresp_equals_scipy_freqresp_where_scipy_is_accurate(
     preset: str, arm: str, domain: str, delay: int
 ) -> None:

@@ -27,6 +27,7 @@ use sbw_core::params::Params;
 
 use crate::AnalysisError;
 
+pub mod ident;
 mod measure;
 pub mod sampled;
 mod table;
@@ -90,6 +91,11 @@ pub struct Evidence<'a> {
     pub r8_time: [f64; 3],
     /// R10's sampled loops ([`sampled::Sampled`]).
     pub sampled: sampled::Sampled,
+    /// R9's identification runs ([`ident::identification`]).
+    pub ident: [ident::IdentResult; 3],
+    /// Fig. 5 in (32)'s form at the R5 gains ([`crate::sweeps::fig5_eq32`]):
+    /// `[(bandwidth Hz, PM deg); none, rigid]` (reported beside R5).
+    pub fig5_eq32: [(f64, f64); 2],
 }
 
 impl<'a> Evidence<'a> {
@@ -102,6 +108,8 @@ impl<'a> Evidence<'a> {
         let r8_high = tracking_deviation(p, R8_HIGH_HZ)?;
         let r8_time = time_tracking_error(p)?;
         let sampled = sampled::Sampled::gather(p)?;
+        let ident = ident::identification(p)?;
+        let fig5_eq32 = crate::sweeps::fig5_eq32(p, 30.0, 2.0)?;
         Ok(Evidence {
             params: p,
             metrics,
@@ -111,6 +119,8 @@ impl<'a> Evidence<'a> {
             r8_high,
             r8_time,
             sampled,
+            ident,
+            fig5_eq32,
         })
     }
 }

@@ -26,7 +26,7 @@ fn f1(v: f64) -> String {
 const ARMS: [&str; 2] = ["none", "rigid"];
 
 /// The targets, in report order.
-pub const TARGETS: [TargetSpec; 9] = [
+pub const TARGETS: [TargetSpec; 10] = [
     TargetSpec {
         id: "R1",
         claim: "L_O PM 45 deg (T_f = 5 ms, D_f = 1)",
@@ -90,6 +90,14 @@ pub const TARGETS: [TargetSpec; 9] = [
         criterion: "deviation of omega_mot/M_tb from s G_ref over the driver's range above 2 Hz (2-5 Hz), ordered open > position > torque: (a) RMS magnitude; (b) RMS complex log deviation (magnitude and phase); (c) the simulated RMS time-domain tracking error theta_mot - G_ref M_tb (20 s, arm impedance, multisine)",
         tolerance: "strict ordering",
         evaluate: r8,
+    },
+    TargetSpec {
+        id: "R9",
+        claim: "identification recovers J_mot, b_mot; tests (b), (c) validate",
+        source: "SS II.D, Fig. 2",
+        criterion: "each of the tests (a) passive, (b) reference, (c) motor on a simulated 30 s log of the parameter set with the rig's quantisation and sensor noise: J_mot and b_mot within 5 % of the truth, the truth inside the reported 95 % interval",
+        tolerance: "5 %; interval coverage",
+        evaluate: r9,
     },
     TargetSpec {
         id: "R10",
@@ -253,12 +261,19 @@ fn r5(e: &Evidence) -> Judgement {
     let m = &e.metrics;
     let dbw = m.bw_pos_fig5[0] - m.bw_pos_fig5[1];
     let dpm = m.pm_in_theta_fig5[0] - m.pm_in_theta_fig5[1];
+    let q = e.fig5_eq32;
     let mut j = Judgement::new(format!(
-        "bandwidth {} -> {} Hz (drop {dbw:.1}), PM {} -> {} deg (drop {dpm:.1})",
+        "bandwidth {} -> {} Hz (drop {dbw:.1}), PM {} -> {} deg (drop {dpm:.1}); (32)'s form (stiff bar, K_d s/(1 + T_f s)), not judged: bandwidth {} -> {} Hz (drop {:.1}), PM {} -> {} deg (drop {:.1})",
         f1(m.bw_pos_fig5[0]),
         f1(m.bw_pos_fig5[1]),
         f1(m.pm_in_theta_fig5[0]),
-        f1(m.pm_in_theta_fig5[1])
+        f1(m.pm_in_theta_fig5[1]),
+        f1(q[0].0),
+        f1(q[1].0),
+        q[0].0 - q[1].0,
+        f1(q[0].1),
+        f1(q[1].1),
+        q[0].1 - q[1].1,
     ));
     j.near("bandwidth drop", dbw, 7.0, BW_TOL_HZ, "Hz");
     j.near("PM drop", dpm, 10.0, PM_TOL_DEG, "deg");
@@ -392,6 +407,58 @@ fn r8(e: &Evidence) -> Judgement {
             fmt(*t, "%")
         ),
     );
+    j
+}
+
+/// R9's relative tolerance.
+const R9_RTOL: f64 = 0.05;
+
+/// R9 (see [`TARGETS`] and [`super::ident`]).
+fn r9(e: &Evidence) -> Judgement {
+    let pl = &e.params.plant;
+    let rows: Vec<String> = e
+        .ident
+        .iter()
+        .map(|r| {
+            format!(
+                "{}: J_mot {:.4e} [{:.4e}, {:.4e}], b_mot {:.4} [{:.4}, {:.4}]",
+                r.test,
+                r.j_mot.value,
+                r.j_mot.ci95[0],
+                r.j_mot.ci95[1],
+                r.b_mot.value,
+                r.b_mot.ci95[0],
+                r.b_mot.ci95[1]
+            )
+        })
+        .collect();
+    let mut j = Judgement::new(format!(
+        "true J_mot {:.4e}, b_mot {:.4}; {}",
+        pl.j_mot,
+        pl.b_mot,
+        rows.join("; ")
+    ));
+    for r in &e.ident {
+        for (name, est, truth) in [("J_mot", r.j_mot, pl.j_mot), ("b_mot", r.b_mot, pl.b_mot)] {
+            let err = (est.value / truth - 1.0).abs();
+            j.check(
+                err <= R9_RTOL,
+                format!(
+                    "{} {name} error {:.1} % (tolerance 5 %)",
+                    r.test,
+                    100.0 * err
+                ),
+            );
+            j.check(
+                est.contains(truth),
+                format!(
+                    "{} {name}: truth {}inside the 95 % interval",
+                    r.test,
+                    if est.contains(truth) { "" } else { "not " }
+                ),
+            );
+        }
+    }
     j
 }
 
