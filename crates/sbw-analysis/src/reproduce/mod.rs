@@ -1,4 +1,4 @@
-//! The reproduction targets R1–R8 and R10: the paper's claims (SPEC §7)
+//! The reproduction targets R1–R10 and R3a (Fig. 4(a), (16)): the paper's claims (SPEC §7)
 //! judged on a parameter set, the table `sbw analyze` prints and writes to
 //! `docs/reproduction.md`. One tolerance rule ([`TOLERANCE_RULE`]) holds
 //! for every row; each row is a list of checks, and a row with some parts
@@ -27,6 +27,7 @@ use sbw_core::params::Params;
 
 use crate::AnalysisError;
 
+pub mod fig4a;
 pub mod ident;
 mod measure;
 pub mod sampled;
@@ -93,6 +94,8 @@ pub struct Evidence<'a> {
     pub sampled: sampled::Sampled,
     /// R9's identification runs ([`ident::identification`]).
     pub ident: [ident::IdentResult; 3],
+    /// Fig. 4(a) over [`fig4a::FIG4A_HZ`].
+    pub fig4a: Vec<fig4a::Fig4aPoint>,
     /// Fig. 5 in (32)'s form at the R5 gains ([`crate::sweeps::fig5_eq32`]):
     /// `[(bandwidth Hz, PM deg); none, rigid]` (reported beside R5).
     pub fig5_eq32: [(f64, f64); 2],
@@ -109,6 +112,7 @@ impl<'a> Evidence<'a> {
         let r8_time = time_tracking_error(p)?;
         let sampled = sampled::Sampled::gather(p)?;
         let ident = ident::identification(p)?;
+        let fig4a = fig4a::fig4a(p, fig4a::FIG4A_HZ)?;
         let fig5_eq32 = crate::sweeps::fig5_eq32(p, 30.0, 2.0)?;
         Ok(Evidence {
             params: p,
@@ -120,6 +124,7 @@ impl<'a> Evidence<'a> {
             r8_time,
             sampled,
             ident,
+            fig4a,
             fig5_eq32,
         })
     }

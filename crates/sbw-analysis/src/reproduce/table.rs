@@ -1,4 +1,4 @@
-//! The table of the reproduction targets R1–R8 and R10: one
+//! The table of the reproduction targets R1–R10 and R3a: one
 //! [`TargetSpec`] per claim of the paper, each judged by its `evaluate` on
 //! the [`Evidence`] of a parameter set, part by part ([`Judgement`]), with
 //! the one tolerance rule [`TOLERANCE_RULE`](super::TOLERANCE_RULE):
@@ -26,7 +26,7 @@ fn f1(v: f64) -> String {
 const ARMS: [&str; 2] = ["none", "rigid"];
 
 /// The targets, in report order.
-pub const TARGETS: [TargetSpec; 10] = [
+pub const TARGETS: [TargetSpec; 11] = [
     TargetSpec {
         id: "R1",
         claim: "L_O PM 45 deg (T_f = 5 ms, D_f = 1)",
@@ -50,6 +50,14 @@ pub const TARGETS: [TargetSpec; 10] = [
         criterion: "continuous, arm none and rigid: L_in_M without phase crossover, PM 35 deg, torque bandwidth 12 Hz; L_o_M PM 32 deg; (21) and (23) hold",
         tolerance: "PM +-3 deg, bandwidth +-1 Hz",
         evaluate: r3,
+    },
+    TargetSpec {
+        id: "R3a",
+        claim: "Fig. 4(a): the torque law (an integrator K_i,M/s) lies between the lower bound (16) and the upper bound of G_des = 1/(1 + T_f s)",
+        source: "(16), Fig. 4(a)",
+        criterion: "continuous, rigid arm: |G_Fb,M|lower| <= |G_Fb,M H| <= |G_Fb,M|upper| at each of 25 log-spaced frequencies over the driver's range 0.2-5 Hz (T_f = 5 ms)",
+        tolerance: "strict",
+        evaluate: r3a,
     },
     TargetSpec {
         id: "R4",
@@ -215,6 +223,49 @@ fn r3(e: &Evidence) -> Judgement {
     j.check(
         m.bounds_hold[1],
         "(23) sufficient condition c_ref/b_s - b_s/J_w < omega_in at both arms",
+    );
+    j
+}
+
+/// R3a (see [`TARGETS`] and [`super::fig4a`]).
+fn r3a(e: &Evidence) -> Judgement {
+    let pts = &e.fig4a;
+    let below = pts.iter().filter(|q| q.law < q.lower).count();
+    let above = pts.iter().filter(|q| q.law > q.upper).count();
+    let at = |i: usize| {
+        let q = pts[i];
+        format!(
+            "{:.1} Hz: lower {:.3}, law {:.3}, upper {:.3}",
+            q.hz, q.lower, q.law, q.upper
+        )
+    };
+    let mut j = Judgement::new(format!(
+        "{} (of {} points {} below the lower, {} above the upper bound)",
+        [0, pts.len() / 2, pts.len() - 1].map(at).join("; "),
+        pts.len(),
+        below,
+        above
+    ));
+    let first = |f: &dyn Fn(&super::fig4a::Fig4aPoint) -> bool| {
+        pts.iter()
+            .find(|q| f(q))
+            .map_or(String::new(), |q| format!(", first at {:.2} Hz", q.hz))
+    };
+    j.check(
+        below == 0,
+        format!(
+            "above the lower bound (16): {below} of {} points below{}",
+            pts.len(),
+            first(&|q| q.law < q.lower)
+        ),
+    );
+    j.check(
+        above == 0,
+        format!(
+            "below the upper bound: {above} of {} points above{}",
+            pts.len(),
+            first(&|q| q.law > q.upper)
+        ),
     );
     j
 }
