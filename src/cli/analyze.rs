@@ -278,10 +278,7 @@ struct FilterJson {
 
 impl From<&FeedbackFilter> for FilterJson {
     fn from(h: &FeedbackFilter) -> Self {
-        let (zeta, zeta_z, zeta_p) = match *h {
-            FeedbackFilter::LowPass { zeta, .. } => (Some(zeta), None, None),
-            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => (None, Some(zeta_z), Some(zeta_p)),
-        };
+        let (zeta, zeta_z, zeta_p) = h.zetas();
         FilterJson {
             kind: h.kind(),
             omega: h.omega(),

@@ -303,11 +303,10 @@ pub fn to_dict<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>>
         let f = PyDict::new(py);
         f.set_item("kind", h.kind())?;
         f.set_item("omega", h.omega())?;
-        match *h {
-            FeedbackFilter::LowPass { zeta, .. } => f.set_item("zeta", zeta)?,
-            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => {
-                f.set_item("zeta_z", zeta_z)?;
-                f.set_item("zeta_p", zeta_p)?;
+        let (zeta, zeta_z, zeta_p) = h.zetas();
+        for (k, v) in [("zeta", zeta), ("zeta_z", zeta_z), ("zeta_p", zeta_p)] {
+            if let Some(v) = v {
+                f.set_item(k, v)?;
             }
         }
         torque.set_item("filter", f)?;

@@ -64,10 +64,7 @@ struct FileFilter {
 
 impl From<&FeedbackFilter> for FileFilter {
     fn from(h: &FeedbackFilter) -> Self {
-        let (zeta, zeta_z, zeta_p) = match *h {
-            FeedbackFilter::LowPass { zeta, .. } => (Some(zeta), None, None),
-            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => (None, Some(zeta_z), Some(zeta_p)),
-        };
+        let (zeta, zeta_z, zeta_p) = h.zetas();
         FileFilter {
             kind: h.kind().to_string(),
             omega: h.omega(),

@@ -138,6 +138,16 @@ impl FeedbackFilter {
         }
     }
 
+    /// The damping ratios as the TOML and Python tables name them:
+    /// `(zeta, zeta_z, zeta_p)`, `Some` where the kind has the key.
+    #[must_use]
+    pub const fn zetas(&self) -> (Option<f64>, Option<f64>, Option<f64>) {
+        match *self {
+            FeedbackFilter::LowPass { zeta, .. } => (Some(zeta), None, None),
+            FeedbackFilter::Notch { zeta_z, zeta_p, .. } => (None, Some(zeta_z), Some(zeta_p)),
+        }
+    }
+
     /// `(num, den)` of `H(s)`, `[s², s¹, s⁰]` each.
     #[must_use]
     pub fn polynomials(&self) -> ([f64; 3], [f64; 3]) {
