@@ -10,6 +10,9 @@ Inputs (all optional; a missing one is reported as not run):
   target/reliability/bad_inputs.json       tests/bad_inputs.rs
   target/reliability/crash_log.json        tests/crash_log.rs
   target/tmp/fault_reactions.md            crates/sbw-can/tests/fault_matrix/
+  target/reliability/limit_cycle.json       tests/limit_cycle.rs (detection of delayed-loop limit cycles)
+  target/reliability/limit_cycle_healthy.json  tests/limit_cycle.rs (the healthy catalogue)
+  target/reliability/soft_start.json        crates/sbw-can/tests/soft_start.rs
 
     python3 scripts/reliability_report.py [--out docs/reliability.md]
 """
@@ -208,6 +211,52 @@ def main():
             out.append(f"| {cell(r['area'])} | {cell(r['wrong'])} | `{cell(r['command'])}` | {r['exit_code']} | "
                        f"{cell(r['message'])} |")
         out.append("")
+    out.append("## 7. Runtime safety: limit cycles and the soft start\n")
+    out.append("`sbw_core::control::LimitCycleMonitor` (in every guarded controller: `sbw simulate`, `sbw demo`, "
+               "`sbw run`, firmware through `Guarded`): the energy of `M_mot` and of `M_tb` above 60 Hz (2nd-order "
+               "Butterworth high-pass, exponential average τ = 10 ms) against 3.0 and 4.5 Nm RMS, held for 30 ms, "
+               "latches `FaultReason::LimitCycle` and takes the fault ramp (100 Nm/s) to zero. Settings: the "
+               "optional `[safety.limit_cycle]` section of a parameter file.\n")
+    lc = load("limit_cycle.json")
+    if lc is None:
+        out.append("Detection not run (`cargo test --test limit_cycle`).\n")
+    else:
+        out.append("`tests/limit_cycle.rs`, closed-loop simulation (impedance, multisine 0.2–10 Hz, the rig's "
+                   "0.03 Nm quantum) with one sample of command delay. Onset: the first period in which the "
+                   "unguarded run's command moves by more than 1 Nm; saturated: its first period at M_max. "
+                   "Asserted: latched ≤ 100 ms after the onset (the torque and open-loop cases) and after "
+                   "saturating (all), the applied torque exactly 0 within the ramp.\n")
+        out.append("| case | onset [ms] | saturated [ms] | latched [ms] | latched after the onset [ms] | "
+                   "applied torque 0 from [ms] |")
+        out.append("|---|---|---|---|---|---|")
+        for r in lc["detections"]:
+            out.append(f"| {r['case']} | {r['onset_ms']} | {r['saturated_ms']} | {r['latched_ms']} | "
+                       f"{r['detect_ms']} | {r['zero_ms']} |")
+        out.append("")
+    h = load("limit_cycle_healthy.json")
+    if h is not None:
+        out.append(f"Healthy catalogue (both presets × three controllers × hands off / rigid / impedance with "
+                   f"rest, multisines to 10 Hz, a chirp to 10 Hz, fast steps, steering into saturation, noise; "
+                   f"{h['seconds']:g} s each, no delay): **{h['trips']} trips in {h['runs']} runs**; the largest "
+                   f"RMS above the corner {h['worst_rms_command_nm']:.3f} Nm (M_mot) and "
+                   f"{h['worst_rms_m_tb_nm']:.3f} Nm (M_tb) against the 3.0 / 4.5 Nm thresholds; the largest "
+                   f"per-period command step {h['worst_step_nm']:.3f} Nm. The soaks of section 4 run with the "
+                   "monitor on (their no-fault assertion covers it).\n")
+    ss = load("soft_start.json")
+    if ss is not None:
+        out.append("Soft start (`crates/sbw-can/tests/soft_start.rs`): over the virtual bus, encoder offsets "
+                   f"{ss['offsets']} random in ±π (and 0, ±π), the driver on the wheel (multisine with the arm "
+                   "impedance, or 2 Nm pushed rigidly from the first period). Asserted: |M_mot| ≤ 1 Nm in the "
+                   "first 50 ms, still running after 400 ms. Unguarded: the same starts without the soft "
+                   "start.\n")
+        out.append("| drive | controller | peak \\|M_mot\\| in the first 50 ms [Nm] | unguarded [Nm] | "
+                   "no offset, guarded / unguarded [Nm] |")
+        out.append("|---|---|---|---|---|")
+        for r in ss["runs"]:
+            out.append(f"| {r['drive']} | {r['controller']} | {r['peak_nm']:.3f} | {r['unguarded_nm']:.3f} | "
+                       f"{r['zero_offset_nm']:.3f} / {r['zero_offset_unguarded_nm']:.3f} |")
+        out.append("")
+
     p = pathlib.Path(a.out)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text("\n".join(out) + "\n")

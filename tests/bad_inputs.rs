@@ -96,6 +96,22 @@ fn rows() -> Vec<Row> {
         "den = [1.0, -18.535396656179778",
     );
     let garbage = file("garbage.toml", b"this is [not toml");
+    // Torque gains unstable with one sample of command delay, whatever the
+    // presets (K_p,M = 3 on the start plant; issue 16's preflight).
+    let unrobust = {
+        let mut p = sbw::core::params::Params::start();
+        p.gains.torque.kp = 3.0;
+        p.gains.torque.ki = 110.0;
+        file("unrobust.toml", p.to_toml().as_bytes())
+    };
+    let safety_key = file(
+        "safety_key.toml",
+        format!("{toml}\n[safety.limit_cycle]\ncorner = 40.0\n").as_bytes(),
+    );
+    let safety_tau = file(
+        "safety_tau.toml",
+        format!("{toml}\n[safety.limit_cycle]\ntau = 0.0\n").as_bytes(),
+    );
     let log = good_log();
     let bytes = std::fs::read(&log).unwrap();
     let truncated = file("truncated.mcap", &bytes[..bytes.len() / 2]);
@@ -266,9 +282,44 @@ fn rows() -> Vec<Row> {
         r(
             "network",
             "run: CAN interface that does not exist",
-            s(&["run", "--bus", "socketcan:sbwnope0", "--duration", "1"]),
+            s(&["run", "--force", "--bus", "socketcan:sbwnope0", "--duration", "1"]),
             1,
             "socketcan:sbwnope0: cannot open",
+        ),
+        r(
+            "preflight",
+            "run: torque gains unstable at one sample of command delay",
+            s(&["run", "--params", &unrobust, "--controller", "torque", "--duration", "0.01"]),
+            1,
+            "refusing to enable the drive: the torque loop fails the preflight at 1 sample(s) of command delay",
+        ),
+        r(
+            "preflight",
+            "run: more samples of delay than the analysis takes",
+            s(&["run", "--delay-samples", "17"]),
+            1,
+            "more than 16 samples of delay",
+        ),
+        r(
+            "preflight",
+            "run: phase-margin threshold beyond 180°",
+            s(&["run", "--min-pm", "200"]),
+            1,
+            "a phase-margin threshold outside [0, 180) degrees",
+        ),
+        r(
+            "parameter file",
+            "safety section: unknown key",
+            s(&["run", "--params", &safety_key, "--duration", "0.01"]),
+            1,
+            "unknown field `corner`",
+        ),
+        r(
+            "parameter file",
+            "safety section: limit-cycle average shorter than a period",
+            s(&["simulate", "--params", &safety_tau, "--duration", "0.1"]),
+            1,
+            "safety setting `limit_cycle.tau` must be finite and at least one period T_s [s]",
         ),
         r(
             "parameter file",

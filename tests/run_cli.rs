@@ -19,8 +19,11 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
         for controller in ["open", "torque", "position"] {
             let out = tmp(&format!("{motor}-{controller}.mcap"));
             let dump = tmp(&format!("{motor}-{controller}.log"));
+            // `--force`: the `chugh2018` defaults fail the preflight at
+            // one sample of delay (issue 15); the run is recorded as forced.
             let (code, stdout, err) = sbw(&[
                 "run",
+                "--force",
                 "--bus",
                 "virtual",
                 "--motor",
@@ -52,6 +55,14 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
             );
             let bytes = std::fs::read(&out).unwrap();
             assert!(bytes.starts_with(b"\x89MCAP0\r\n") && bytes.len() > 10_000);
+            // The metadata record (uncompressed) says the preflight was
+            // overridden, with the margins.
+            let has = |needle: &[u8]| bytes.windows(needle.len()).any(|w| w == needle);
+            assert!(
+                has(b"preflight") && (has(b"forced: ") || has(b"passed: ")),
+                "{motor} {controller}: no preflight metadata"
+            );
+            assert!(has(b"safety_toml") && has(b"[safety.limit_cycle]"));
             let stats = stdout.lines().find(|l| l.contains(": log: ")).unwrap();
             assert!(
                 stats.contains("10000 signal records") && stats.contains(" 0 dropped"),
@@ -100,7 +111,14 @@ fn bad_arguments_and_missing_interfaces_are_clear_errors() {
             "logs to .mcap",
         ),
         (
-            vec!["run", "--bus", "socketcan:sbwnope0", "--duration", "1"],
+            vec![
+                "run",
+                "--force",
+                "--bus",
+                "socketcan:sbwnope0",
+                "--duration",
+                "1",
+            ],
             "socketcan:sbwnope0: cannot open",
         ),
         (

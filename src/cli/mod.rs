@@ -5,6 +5,7 @@ pub mod demo;
 pub mod identify;
 pub mod log;
 pub mod params;
+pub mod preflight;
 pub mod replay;
 pub mod run;
 pub mod simulate;

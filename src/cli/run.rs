@@ -41,11 +41,12 @@ use sbw::can::log::Channel;
 use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
 use sbw::can::session::{Session, TickReport};
 use sbw::can::supervisor::{SafeState, SupervisorConfig};
-use sbw::core::control::{Controller, Haptic, Kind, Limits};
+use sbw::core::control::{Controller, Haptic, Kind, Limits, SafetyConfig};
 use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
+use super::preflight::{self as safety, PreflightArgs, RunController};
 use super::simulate::controller_parser;
 use super::{load_params, Error};
 
@@ -124,6 +125,8 @@ pub struct RunArgs {
     /// Seed of the virtual rig's driver and sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    preflight: PreflightArgs,
 }
 
 /// Where the parameters of `sbw run` and `sbw virtual-wheel` come from.
@@ -204,13 +207,14 @@ pub fn virtual_drive(motor: DriveKind, node_id: u8) -> Result<VirtualDrive, Erro
 
 /// A session on the virtual bus against the simulated rig, brought up and
 /// enabled (in simulated time).
-pub type HilSession = Session<Tap<HilBus, TAP_FRAMES>, Box<dyn MotorDriver>, Haptic<f64>>;
+pub type HilSession = Session<Tap<HilBus, TAP_FRAMES>, Box<dyn MotorDriver>, RunController>;
 
 /// Frames one period may send and receive that the log keeps (a period
 /// has a handful; more are counted as lost).
 pub const TAP_FRAMES: usize = 64;
 
-/// Build, bring up and enable a session of `kind` over the virtual bus.
+/// Build, bring up and enable a session of `kind` over the virtual bus
+/// (default runtime safety, [`SafetyConfig::DEFAULT`]).
 pub fn hil_session(
     p: &Params,
     kind: Kind,
@@ -218,6 +222,27 @@ pub fn hil_session(
     node_id: u8,
     excitation: Excitation,
     seed: u64,
+) -> Result<(HilSession, SimClock), Error> {
+    hil_session_with(
+        p,
+        kind,
+        motor,
+        node_id,
+        excitation,
+        seed,
+        &SafetyConfig::DEFAULT,
+    )
+}
+
+/// [`hil_session`] with the runtime-safety settings `safety`.
+pub fn hil_session_with(
+    p: &Params,
+    kind: Kind,
+    motor: DriveKind,
+    node_id: u8,
+    excitation: Excitation,
+    seed: u64,
+    safety: &SafetyConfig,
 ) -> Result<(HilSession, SimClock), Error> {
     let clock = SimClock::new();
     let bus = VirtualBus::new(clock.clone(), seed);
@@ -230,7 +255,7 @@ pub fn hil_session(
         Some(sensor),
         PlantStart::OnEnable,
     )?;
-    let h = Haptic::<f64>::try_new(p, &Limits::default(), kind)?;
+    let h = safety::controller(p, &Limits::default(), kind, safety)?;
     let mut s = Session::new(
         Tap::new(hil),
         host_driver(motor, node_id)?,
@@ -299,7 +324,7 @@ fn hil_tick(s: &mut HilSession, clock: &SimClock, t0: Duration) -> (Duration, Ti
     let smp = sample(
         (at - t0).as_secs_f64(),
         &r,
-        s.controller(),
+        s.controller().inner(),
         Some(&last),
         m_arm,
         ex,
@@ -469,6 +494,18 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     let p = args.source.load()?;
     let kind = args.controller;
     let periods = (args.duration / p.ts).round() as u64;
+    let safety_cfg = safety::safety(args.source.params.as_deref(), p.ts)?;
+    // The arguments' own errors first, then the preflight: before a log
+    // is created and anything enabled.
+    if args.motor == DriveKind::ODrive {
+        node(args.node_id)?;
+    }
+    if let Some(path) = &args.out {
+        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
+            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        }
+    }
+    let verdict = safety::check(&p, kind, &args.preflight)?;
     let meta = [
         ("controller", kind.to_string()),
         ("bus", args.bus.clone()),
@@ -476,6 +513,11 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         ("config", "impedance".to_string()),
         ("params_toml", p.to_toml()),
         ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("preflight", verdict),
+        (
+            "safety_toml",
+            sbw::core::params::safety_file::safety_to_toml(&safety_cfg),
+        ),
     ];
     let iface = match &bus {
         BusSpec::Virtual => "vcan-virtual".to_string(),
@@ -491,13 +533,14 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     let mut st = RunStats::default();
     match bus {
         BusSpec::Virtual => {
-            let (mut s, clock) = hil_session(
+            let (mut s, clock) = hil_session_with(
                 &p,
                 kind,
                 args.motor,
                 args.node_id,
                 RIG_EXCITATION,
                 args.seed,
+                &safety_cfg,
             )?;
             let t0 = s.bus().inner().rig().next_tick();
             {
@@ -550,7 +593,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             bus.set_filters(&[Filter::ACCEPT_ALL])
                 .map_err(|e| format!("socketcan:{iface}: cannot set the receive filter: {e}"))?;
             let clock = RtClock::new();
-            let h = Haptic::<f64>::try_new(&p, &Limits::default(), kind)?;
+            let h = safety::controller(&p, &Limits::default(), kind, &safety_cfg)?;
             let sensor = TorqueSensorConfig::DEFAULT;
             let mut s = Session::new(
                 Tap::<_, TAP_FRAMES>::new(bus),
@@ -569,7 +612,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 let smp = sample(
                     (now - t0).as_secs_f64(),
                     &r,
-                    s.controller(),
+                    s.controller().inner(),
                     None,
                     f64::NAN,
                     nan,

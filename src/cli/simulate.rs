@@ -299,7 +299,9 @@ pub fn print_metrics(m: &Metrics) {
 /// Run `sbw simulate`.
 pub fn run(a: &SimulateArgs) -> Result<(), Error> {
     let p = load_params(a.params.as_deref(), a.preset.as_deref())?;
-    let s = scenario(a);
+    let mut s = scenario(a);
+    // The limit-cycle monitor by default; the file's `[safety]` section.
+    s.options.safety = super::preflight::safety_or(a.params.as_deref(), p.ts, Options::SAFETY)?;
     let mut sim = build(&s, &p)?;
     let periods = s.periods(p.ts);
     let trace = run_loop(&mut sim, periods, "simulate");
@@ -314,6 +316,13 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
     match sim::metrics(&trace, &p) {
         Ok(m) => print_metrics(&m),
         Err(e) => println!("  (no frequency-domain metrics: {e})"),
+    }
+    if let Some(f) = sim.guard().fault() {
+        let at = trace
+            .column("controller.fault")
+            .and_then(|c| c.iter().position(|&v| v != 0.0))
+            .map_or(f64::NAN, |k| k as f64 * p.ts);
+        println!("  runtime safety: {f} at {at:.3} s, the torque ramped to zero");
     }
     if let Some(out) = &a.out {
         let meta = [

@@ -16,6 +16,7 @@
 //! | [`closedloop`] | the full haptic closed loop: tracking functions (10), (11), (14), (15), (26), (27), admittance, `L_d` (24) |
 //! | [`grid`] | the frequency grid crossings are bracketed on |
 //! | [`margins`] | phase/gain/delay margins per SPEC §5, Nyquist count |
+//! | [`preflight`] | the stability check of `sbw run` before the drive is enabled |
 //! | [`bandwidth`] | closed-loop bandwidth per SPEC §5 |
 //! | [`bounds`] | the bounds (21), (23), (36), (38) next to numerically found boundaries |
 //! | [`limits`] | the initial/final-value results (18), (19), (33), (34) |
@@ -73,6 +74,7 @@ pub mod limits;
 pub mod loops;
 pub mod lti;
 pub mod margins;
+pub mod preflight;
 pub mod reproduce;
 pub mod roots;
 pub mod sim;

@@ -47,7 +47,7 @@ use sbw_can::hil::{
 };
 use sbw_can::session::{Session, TickReport};
 use sbw_can::supervisor::{SafeState, SupervisorConfig};
-use sbw_core::control::{Haptic, Kind, Limits};
+use sbw_core::control::{Haptic, Kind, Limits, SafetyConfig};
 use sbw_core::excitation::Excitation;
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
@@ -70,10 +70,14 @@ fn options(limits: Limits, latency: u32) -> Options {
     } else {
         (0, latency)
     };
+    // The bus-side controllers here are unguarded `Haptic`s: the direct
+    // simulation without the limit-cycle monitor too (the start torque
+    // gains are marginal at 1 kHz and would be latched).
     let mut o = Options {
         delay_samples,
         latency_substeps,
         limits,
+        safety: SafetyConfig::OFF,
         ..Options::default()
     };
     // Sensor noise on: the noise stream must line up too.

@@ -15,7 +15,7 @@ use sbw_can::hil::{
 };
 use sbw_can::session::{Session, TickReport};
 use sbw_can::supervisor::{SafeState, SupervisorConfig};
-use sbw_core::control::{Haptic, Kind, Limits};
+use sbw_core::control::{Guarded, Haptic, Kind, Limits, SafetyConfig};
 use sbw_core::params::Params;
 use sbw_core::plant::Config;
 use sbw_core::sim::Options;
@@ -31,7 +31,9 @@ pub fn node() -> NodeId {
     NodeId::new(NODE).unwrap()
 }
 
-type Host = Session<HilBus, Box<dyn MotorDriver>, Haptic<f64>>;
+/// The controllers as `sbw run` steps them: guarded (soft start, limit-cycle
+/// monitor; the 200 ms soft start is over long before the injection).
+type Host = Session<HilBus, Box<dyn MotorDriver>, Guarded<f64, Haptic<f64>>>;
 
 pub struct Bench {
     pub s: Host,
@@ -72,6 +74,7 @@ impl Bench {
         let sensor = TorqueSensorConfig::DEFAULT;
         let hil = HilBus::new(&bus, plant, virt, Some(sensor), PlantStart::OnEnable).unwrap();
         let h = Haptic::<f64>::try_new(&p, &limits, Kind::Position).unwrap();
+        let h = Guarded::new(h, &SafetyConfig::DEFAULT, &limits, p.ts).unwrap();
         let s = Session::new(hil, driver, h, SupervisorConfig::default(), Some(sensor)).unwrap();
         Bench {
             s,
@@ -112,7 +115,11 @@ impl Bench {
             Moment::FadeIn => Kind::Torque,
             _ => Kind::Position,
         };
-        assert_eq!(b.s.controller().active(), expected, "{kind} {moment:?}");
+        assert_eq!(
+            b.s.controller().inner().active(),
+            expected,
+            "{kind} {moment:?}"
+        );
         b
     }
 
@@ -134,7 +141,7 @@ impl Bench {
         match switch {
             None => self.s.tick(t),
             Some(kind) => self.s.tick_with(t, |h, m| {
-                let _ = h.switch_to(kind, m);
+                let _ = h.inner_mut().switch_to(kind, m);
             }),
         }
     }

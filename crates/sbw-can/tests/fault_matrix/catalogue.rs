@@ -10,7 +10,7 @@ use sbw_can::driver::{DriveFault, DriveKind};
 use sbw_can::e2e::E2eStatus;
 use sbw_can::hil::VirtualODrive;
 use sbw_can::supervisor::TripReason;
-use sbw_core::control::Signal;
+use sbw_core::control::{FaultReason, Signal};
 
 use crate::bench::{node, Bench};
 use crate::moment::Moment;
@@ -28,6 +28,16 @@ pub enum Expect {
     /// than the fault-free run's in the same window plus the moment's
     /// margin, stays latched until reset.
     Trips {
+        reason: fn(&TripReason) -> bool,
+        bound_ms: u64,
+    },
+    /// Either tolerated (as [`Expect::Tolerated`]) or a limit cycle the
+    /// controller's monitor latches: the reason matching the predicate
+    /// within `bound_ms` of the cycle's onset (the first period whose step
+    /// exceeds the fault-free run's largest step plus the margin), then
+    /// the safe state within the ramp's time. The peak may reach `M_max`
+    /// before the detection (that is what a limit cycle is).
+    ToleratedOrDetected {
         reason: fn(&TripReason) -> bool,
         bound_ms: u64,
     },
@@ -202,14 +212,29 @@ fn sensor_nodata(r: &TripReason) -> bool {
     )
 }
 
-/// Delays the loop tolerates where the controller's delay margin allows,
-/// beyond it a limit cycle nothing detects (the table's notes).
+/// The controller's limit-cycle monitor latched (issue 16).
+fn limit_cycle(r: &TripReason) -> bool {
+    matches!(r, TripReason::Controller(f) if f.reason == FaultReason::LimitCycle)
+}
+
+/// A limit cycle, if the delay starts one, is latched within this many
+/// periods of its onset (issue 16: 100 ms).
+pub const LIMIT_CYCLE_BOUND_MS: u64 = 100;
+
+/// Tolerated, or a limit cycle the monitor latches.
+const TOLERATED_OR_DETECTED: Expect = Expect::ToleratedOrDetected {
+    reason: limit_cycle,
+    bound_ms: LIMIT_CYCLE_BOUND_MS,
+};
+
+/// Delays the loop tolerates where the controller's delay margin allows;
+/// beyond it, a limit cycle the monitor latches (the table's notes).
 fn within_margin(tolerated_by: &'static [Moment]) -> impl Fn(Moment) -> Expect {
     move |m| {
         if tolerated_by.contains(&m) {
             Expect::Tolerated
         } else {
-            Expect::Unsupervised
+            TOLERATED_OR_DETECTED
         }
     }
 }
@@ -382,14 +407,14 @@ pub fn catalogue() -> Vec<Fault> {
             let f = match (d, sender) {
                 (1, _) | (2, Sender::Sensor) => Fault::new(
                     format!("{who} delayed {d} ms"),
-                    "tolerated by position control; torque control: beyond its delay margin, a limit cycle nothing detects",
-                    Expect::Unsupervised,
+                    "tolerated by position control; torque control: tolerated, or beyond its delay margin a limit cycle the monitor latches (Controller: m_mot limit cycle)",
+                    TOLERATED_OR_DETECTED,
                 )
                 .per_moment(within_margin(POSITION)),
                 (2, _) => Fault::new(
                     format!("{who} delayed {d} ms"),
-                    "beyond both controllers' delay margin: a limit cycle nothing detects (frames stay regular and fresh)",
-                    Expect::Unsupervised,
+                    "beyond a controller's delay margin (frames stay regular and fresh): a limit cycle the monitor latches (Controller: m_mot limit cycle)",
+                    TOLERATED_OR_DETECTED,
                 ),
                 _ => Fault::new(
                     format!("{who} delayed {d} ms"),
@@ -417,13 +442,13 @@ pub fn catalogue() -> Vec<Fault> {
             ),
             2 => Fault::new(
                 name,
-                "tolerated by position control; torque control: beyond its delay margin, a limit cycle nothing detects",
-                Expect::Unsupervised,
+                "tolerated by position control; torque control: tolerated, or beyond its delay margin a limit cycle the monitor latches (Controller: m_mot limit cycle)",
+                TOLERATED_OR_DETECTED,
             )
             .per_moment(within_margin(POSITION)),
             _ => Fault::new(
                 name,
-                "not supervised (the host cannot see its commands' latency): a limit cycle where a controller's delay margin is exceeded, caught only by a consequence; the SENSO-Wheel's 10 ms watchdog trips on the gap at the onset of a longer delay",
+                "no frame check sees it (the host cannot see its commands' latency): where a controller's delay margin is exceeded, a limit cycle the monitor latches (Controller: m_mot / m_tb limit cycle) or M_tb beyond its range; position control at 10 ms stays as the fault-free run; the SENSO-Wheel's 10 ms watchdog trips on the gap at the onset of a longer delay",
                 Expect::Unsupervised,
             ),
         };

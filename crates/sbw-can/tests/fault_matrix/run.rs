@@ -60,7 +60,7 @@ impl References {
                 torque.push(b.last().m_mot_applied);
             }
             if m.switch().is_some() {
-                assert_eq!(b.s.controller().active(), Kind::Torque, "{d} {m:?}");
+                assert_eq!(b.s.controller().inner().active(), Kind::Torque, "{d} {m:?}");
             }
             Reference {
                 torque,
@@ -78,6 +78,10 @@ pub struct Cell {
     pub bound: String,
     /// ms from the injection, and what latched.
     pub detected: Option<(u64, String)>,
+    /// ms from the injection to the onset of a limit cycle: the first
+    /// period whose step exceeds the fault-free run's largest plus the
+    /// margin (`ToleratedOrDetected` only).
+    pub onset: Option<u64>,
     /// ms from the injection to the period from which on the applied
     /// torque is exactly zero and the drive disabled.
     pub safe: Option<u64>,
@@ -109,6 +113,7 @@ impl Cell {
             expect,
             bound,
             detected: None,
+            onset: None,
             safe: None,
             peak: 0.0,
             ref_peak: 0.0,
@@ -176,6 +181,9 @@ pub fn run(f: &Fault, drive: DriveKind, moment: Moment, refs: &mut References) -
             format!("≤ {bound_ms} ms; safe ≤ ramp; peak ≤ fault-free + m")
         }
         Expect::Unsupervised => "peak ≤ M_max; a consequence fault: safe ≤ ramp".to_string(),
+        Expect::ToleratedOrDetected { bound_ms, .. } => format!(
+            "no fault, peak and step ≤ fault-free + m; or latched ≤ {bound_ms} ms after the onset, safe ≤ ramp"
+        ),
     };
     let reference = refs.get(drive, moment).torque.clone();
     let mut c = Cell::new(moment, expect, bound);
@@ -254,6 +262,53 @@ pub fn run(f: &Fault, drive: DriveKind, moment: Moment, refs: &mut References) -
             }
         },
         Expect::Unsupervised => {}
+        Expect::ToleratedOrDetected { reason, bound_ms } => {
+            // The onset: the first step beyond the fault-free run's largest
+            // (over the whole run) plus the margin.
+            let mut prev_ref = m_prev;
+            let mut ref_step = 0.0f64;
+            for m in &reference {
+                ref_step = ref_step.max((m - prev_ref).abs());
+                prev_ref = *m;
+            }
+            let mut prev = m_prev;
+            for (k, m) in torque.iter().enumerate().take(window) {
+                if (m - prev).abs() > ref_step + margin {
+                    c.onset = Some(k as u64);
+                    break;
+                }
+                prev = *m;
+            }
+            match detected {
+                None => {
+                    if c.peak > c.ref_peak + margin {
+                        c.errs.push(format!(
+                            "not detected, peak {:.2} Nm > fault-free {:.2} + {margin} Nm",
+                            c.peak, c.ref_peak
+                        ));
+                    }
+                    if c.step > c.ref_step + margin {
+                        c.errs.push(format!(
+                            "not detected, step {:.2} Nm > fault-free {:.2} + {margin} Nm",
+                            c.step, c.ref_step
+                        ));
+                    }
+                }
+                Some((at, r)) => {
+                    if !reason(&r) {
+                        c.errs.push(format!("wrong reason: {r}"));
+                    }
+                    match c.onset {
+                        Some(on) if at > on + bound_ms => c.errs.push(format!(
+                            "latched {} ms after the onset > {bound_ms} ms",
+                            at - on
+                        )),
+                        Some(_) => {}
+                        None => c.errs.push(format!("latched ({r}) without a limit cycle")),
+                    }
+                }
+            }
+        }
     }
     if c.peak > m_max() + 1e-9 {
         c.errs.push(format!("peak {:.3} Nm beyond M_max", c.peak));

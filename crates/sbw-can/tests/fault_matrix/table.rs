@@ -37,6 +37,15 @@ fn cell(c: &Cell) -> String {
         (Expect::Unsupervised, Some((at, _))) => {
             format!("consequence at {at} ms · safe {} · {peak}", ms(c.safe))
         }
+        (Expect::ToleratedOrDetected { .. }, None) => format!(
+            "no fault · {peak} · step {:.2} Nm (fault-free {:.2})",
+            c.step, c.ref_step
+        ),
+        (Expect::ToleratedOrDetected { .. }, Some((at, _))) => format!(
+            "limit cycle from {} · latched {at} ms · safe {} · {peak}",
+            ms(c.onset),
+            ms(c.safe)
+        ),
         (_, Some((at, _))) => format!("{at} ms · safe {} · {peak}", ms(c.safe)),
         (Expect::Trips { .. }, None) => format!("— · {peak}"),
     };
@@ -84,12 +93,14 @@ no time stamp and the E2E counter only orders them. A constant delay shorter tha
 leaves every frame fresh, and the loop runs with that much more delay. Position control takes one more \
 period on its motor angle (its delay margin is about 2 ms: L_in_θ, 60° at 83 Hz, in docs/reproduction.md), \
 and two on the torque sensor, which feeds only its reference; the torque loop takes none (L_in_M 22° at \
-96 Hz, L_o_M 7° at 134 Hz). Beyond the margin the loop falls into a limit cycle at ±M_max, steps of up to \
-15 Nm per period, and every check still passes: **not detected**. Where the cycle grows far enough, M_tb \
-beyond the sensor range catches it, 40–600 ms late (the command delays of 5 ms and more). A delay of 3 \
-periods or more leaves 3 periods without a frame at its onset and trips the timeouts at 2 ms (the 5, 10 \
-and 20 ms rows). The first millisecond of command delay costs nothing: the drive reads a command at its \
-next 1 ms cycle anyway.\n\
+96 Hz, L_o_M 7° at 134 Hz). Beyond the margin the loop falls into a limit cycle at ±M_max with steps of up \
+to 15 Nm per period, which every frame check passes; the controllers' limit-cycle monitor \
+(`sbw_core::control::limit_cycle`: M_mot or M_tb above 60 Hz beyond 3.0 / 4.5 Nm RMS for 30 ms) latches \
+it (`controller fault: m_mot limit cycle (sustained oscillation)`) and the supervisor ramps to zero. \
+\"limit cycle from\": the onset, the first period whose step exceeds the fault-free run's largest plus *m*; \
+asserted: latched within 100 ms of it. A delay of 3 periods or more leaves 3 periods without a frame at its \
+onset and trips the timeouts at 2 ms (the 5, 10 and 20 ms rows). The first millisecond of command delay \
+costs nothing: the drive reads a command at its next 1 ms cycle anyway.\n\
 * **Torque sensor stuck at a plausible value** (valid counter and CRC): caught by the frozen-M_tb check \
 (`sbw_can::supervisor`, module docs) once the motor has turned 0.05 rad and the command spanned 1 Nm, so \
 its detection time depends on how fast the driver turns (the moments turn at 0.9–1.2 rad/s). A driver \

@@ -32,4 +32,15 @@ pub trait Controller<T: Real> {
     /// previous period ([`Controller::track`]) are kept, otherwise they are
     /// settled on `m`. A latched fault is kept.
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T);
+
+    /// Soft start: initialise every state from the first measurement `m`
+    /// after a start or reset, as a bumpless switch from a drive applying
+    /// `m_mot` (the guard hands over `M_tb`, the holding torque of (2) at
+    /// rest), so the next `step(m)` returns `m_mot` and no filter starts
+    /// from a zero state ([`Guarded`](super::Guarded)). The default is
+    /// [`Controller::prepare_switch`]; [`Haptic`](super::Haptic) primes
+    /// its inactive controllers too.
+    fn prime(&mut self, m: &Measurement<T>, m_mot: T) {
+        self.prepare_switch(m, m_mot);
+    }
 }

@@ -24,6 +24,14 @@ pub enum ControlError {
     },
     /// The quantisation step exceeds the torque limit.
     QuantumAboveLimit,
+    /// A runtime-safety setting (limit-cycle monitor, soft start) is out of
+    /// its range.
+    BadSafety {
+        /// The setting, as its TOML key (`limit_cycle.corner_hz`, …).
+        field: &'static str,
+        /// The range it must lie in.
+        expected: &'static str,
+    },
 }
 
 impl fmt::Display for ControlError {
@@ -37,6 +45,9 @@ impl fmt::Display for ControlError {
             }
             ControlError::QuantumAboveLimit => {
                 f.write_str("limit `quantum` must not exceed `m_max`")
+            }
+            ControlError::BadSafety { field, expected } => {
+                write!(f, "safety setting `{field}` must be {expected}")
             }
         }
     }

@@ -78,6 +78,10 @@ pub enum FaultReason {
     /// Finite but beyond its plausibility range ([`Limits::theta_max`],
     /// [`Limits::m_tb_max`]).
     OutOfRange,
+    /// A sustained high-frequency oscillation: the energy above the
+    /// corner of [`LimitCycleMonitor`](super::LimitCycleMonitor) stayed
+    /// above its threshold (the loop limit-cycles).
+    LimitCycle,
 }
 
 /// A latched controller fault: which signal, and why.
@@ -98,6 +102,7 @@ impl fmt::Display for Fault {
         let why = match self.reason {
             FaultReason::NonFinite => "is not finite",
             FaultReason::OutOfRange => "out of range",
+            FaultReason::LimitCycle => "limit cycle (sustained oscillation)",
         };
         write!(f, "{} {why}", self.signal.name())
     }

@@ -29,6 +29,9 @@
 //! | `tracking` | the filters in front of a law, tracked while it is inactive |
 //! | [`open_loop`], [`torque`], [`position`] | the three laws |
 //! | [`switch`] | [`Haptic`] and [`Kind`] |
+//! | [`limit_cycle`] | [`LimitCycleMonitor`]: a sustained high-frequency oscillation of `M_mot` or `M_tb` |
+//! | [`soft_start`] | [`SoftStart`]: the ramp-in gain after a start or reset |
+//! | [`guard`] | [`Guarded`]: any controller with the soft start and the monitor ([`SafetyConfig`]) |
 //!
 //! ## Sign conventions
 //!
@@ -170,11 +173,14 @@ use crate::Real;
 pub mod actuator;
 mod controller;
 mod error;
+pub mod guard;
 pub mod integrator;
+pub mod limit_cycle;
 pub mod limits;
 pub mod measurement;
 pub mod open_loop;
 pub mod position;
+pub mod soft_start;
 mod stage;
 pub mod switch;
 pub mod torque;
@@ -187,11 +193,14 @@ mod tests;
 pub use actuator::Actuator;
 pub use controller::Controller;
 pub use error::ControlError;
+pub use guard::{Guard, Guarded, SafetyConfig};
 pub use integrator::Integrator;
+pub use limit_cycle::{LimitCycleConfig, LimitCycleMonitor};
 pub use limits::{Limits, Saturation};
 pub use measurement::{Fault, FaultReason, Measurement, Plausibility, Signal, Signals};
 pub use open_loop::OpenLoop;
 pub use position::PositionControl;
+pub use soft_start::SoftStart;
 pub use switch::{Haptic, Kind, UnknownKind};
 pub use torque::TorqueControl;
 pub use transfer::TransferOffset;

@@ -303,6 +303,15 @@ impl<T: Real> Controller<T> for Haptic<T> {
     fn prepare_switch(&mut self, m: &Measurement<T>, m_mot: T) {
         self.active_mut().prepare_switch(m, m_mot);
     }
+
+    /// Prime all three: the inactive ones' filters start tracking from the
+    /// steady state of `m` too, not from zero (a switch soon after the
+    /// start would otherwise inherit their start-up transient).
+    fn prime(&mut self, m: &Measurement<T>, m_mot: T) {
+        self.open_loop.prime(m, m_mot);
+        self.torque.prime(m, m_mot);
+        self.position.prime(m, m_mot);
+    }
 }
 
 #[cfg(test)]

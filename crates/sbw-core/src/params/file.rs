@@ -73,6 +73,10 @@ struct FileParams {
     k_arm: f64,
     reference: FileReference,
     gains: FileGains,
+    /// The runtime-safety section, read by [`super::safety_file`]; the
+    /// parameter set itself ignores it.
+    #[serde(default, skip_serializing, rename = "safety")]
+    _safety: Option<toml::Value>,
 }
 
 impl From<&Params> for FileParams {
@@ -106,6 +110,7 @@ impl From<&Params> for FileParams {
                     kd2: p.gains.position.kd2,
                 },
             },
+            _safety: None,
         }
     }
 }

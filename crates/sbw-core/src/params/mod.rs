@@ -23,6 +23,8 @@ use crate::poly;
 
 #[cfg(feature = "toml")]
 pub mod file;
+#[cfg(feature = "toml")]
+pub mod safety_file;
 
 /// Mechanical parameters of the force-feedback system, eqs. (1)–(3).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -6,7 +6,10 @@
 use core::fmt;
 
 use super::world::{PlantState, WheelInput, World};
-use crate::control::{ControlError, Controller, Haptic, Kind, Limits, Measurement};
+use crate::control::{
+    ControlError, Controller, Guard, Haptic, Kind, LimitCycleConfig, Limits, Measurement,
+    SafetyConfig,
+};
 use crate::discretize::C2dError;
 use crate::excitation::{Excitation, ExcitationError, VirtualDriver};
 use crate::params::{ParamError, Params};
@@ -55,6 +58,23 @@ pub struct Options {
     pub sensors: Sensors,
     /// Controller limits (saturation, quantisation, rate limit, faults).
     pub limits: Limits,
+    /// Runtime safety around the haptic controllers ([`Guard`]): default
+    /// [`Options::SAFETY`], the limit-cycle monitor without a soft start
+    /// (the simulated loop starts at rest, its states consistent).
+    pub safety: SafetyConfig,
+}
+
+impl Options {
+    /// The simulator's default runtime safety: the limit-cycle monitor on
+    /// (a run that limit-cycles latches [`FaultReason::LimitCycle`] and
+    /// ramps to zero), no soft start (a healthy run is bit for bit the
+    /// unguarded one).
+    ///
+    /// [`FaultReason::LimitCycle`]: crate::control::FaultReason::LimitCycle
+    pub const SAFETY: SafetyConfig = SafetyConfig {
+        soft_start: None,
+        limit_cycle: Some(LimitCycleConfig::DEFAULT),
+    };
 }
 
 impl Default for Options {
@@ -66,6 +86,7 @@ impl Default for Options {
             drive_limit: 7.5,
             sensors: Sensors::rig(0),
             limits: Limits::default(),
+            safety: Options::SAFETY,
         }
     }
 }
@@ -216,6 +237,8 @@ pub struct ClosedLoop<T: Real> {
     driver: VirtualDriver,
     sensors: Sensors,
     law: Law<T>,
+    /// Soft start and limit-cycle monitor around a haptic law.
+    guard: Guard<T>,
     options: Options,
     ts: f64,
     k: u64,
@@ -255,6 +278,7 @@ impl<T: Real> ClosedLoop<T> {
             return Err(SimError::BadOption("drive_limit"));
         }
         options.limits.validate()?;
+        let guard = Guard::new(&options.safety, &options.limits, p.ts)?;
         // The motor-excitation law samples the driver once per period; the
         // wheel-side driver is sampled at every sub-step.
         let driver_dt = match law {
@@ -270,6 +294,7 @@ impl<T: Real> ClosedLoop<T> {
             driver: VirtualDriver::new(excitation, seed, driver_dt)?,
             sensors,
             law,
+            guard,
             options,
             ts: p.ts,
             k: 0,
@@ -289,6 +314,13 @@ impl<T: Real> ClosedLoop<T> {
             Law::Haptic(h) => Some(h),
             _ => None,
         }
+    }
+
+    /// The runtime-safety guard of a haptic law (its monitor's estimates,
+    /// its fault).
+    #[must_use]
+    pub fn guard(&self) -> &Guard<T> {
+        &self.guard
     }
 
     /// Silence the driver from the next period on: the excitation reads 0
@@ -347,6 +379,9 @@ impl<T: Real> ClosedLoop<T> {
     /// Switch the active haptic controller bumplessly at the current
     /// measurement; `false` when the law is not haptic or a fault is latched.
     pub fn switch_to(&mut self, kind: Kind) -> bool {
+        if self.guard.fault().is_some() {
+            return false;
+        }
         let s = self.world.state();
         let m = Measurement::new(T::of(s.theta_mot), T::of(s.m_tb));
         match &mut self.law {
@@ -386,8 +421,8 @@ impl<T: Real> ClosedLoop<T> {
             Law::Motor => motor_excitation,
             Law::Haptic(h) => {
                 let m = Measurement::new(T::of(theta_meas), T::of(m_tb_meas));
-                let u = h.step(&m).to_f64();
-                let sig = h.signals();
+                let u = self.guard.step(h, &m).to_f64();
+                let sig = self.guard.signals(h.signals());
                 out.reference = sig.reference.to_f64();
                 out.error = sig.error.to_f64();
                 out.integrator = sig.integrator.to_f64();
@@ -540,8 +575,12 @@ mod tests {
     fn one_sample_delay_applies_the_previous_command() {
         let p = Params::start();
         let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::OpenLoop).unwrap();
+        // The start open loop limit-cycles with one sample of delay (the
+        // monitor would latch it and ramp to zero): the monitor off here,
+        // this test is about the delay line.
         let opts = Options {
             delay_samples: 1,
+            safety: SafetyConfig::OFF,
             ..Options::default()
         };
         let mut sim = lp(Law::Haptic(h), Config::Impedance, SINE, opts);
