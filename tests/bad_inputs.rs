@@ -295,6 +295,13 @@ fn rows() -> Vec<Row> {
         ),
         r(
             "preflight",
+            "run: --latency-from a log without a measured latency",
+            s(&["run", "--latency-from", &log]),
+            1,
+            "no measured latency (`latency_p99_ms`) in the log's metadata",
+        ),
+        r(
+            "preflight",
             "run: more samples of delay than the analysis takes",
             s(&["run", "--delay-samples", "17"]),
             1,

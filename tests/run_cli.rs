@@ -63,6 +63,28 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
                 "{motor} {controller}: no preflight metadata"
             );
             assert!(has(b"safety_toml") && has(b"[safety.limit_cycle]"));
+            // The measured latency: the virtual drive acts on (SENSO: echoes)
+            // a command at its next 1 ms period; in the summary and the log.
+            assert!(
+                stdout.contains("command-to-effect latency") && stdout.contains("p99 1.000 ms"),
+                "{motor} {controller}: {stdout}"
+            );
+            assert!(has(b"sbw_summary") && has(b"latency_p99_ms"));
+            if controller == "position" {
+                // The preflight takes the delay from this log: 1 sample.
+                let (code, text, err) = sbw(&[
+                    "run",
+                    "--force",
+                    "--controller",
+                    "position",
+                    "--duration",
+                    "0.01",
+                    "--latency-from",
+                    out.to_str().unwrap(),
+                ]);
+                assert_eq!(code, 0, "{err}");
+                assert!(text.contains(": 1 sample(s)"), "{text}");
+            }
             let stats = stdout.lines().find(|l| l.contains(": log: ")).unwrap();
             assert!(
                 stats.contains("10000 signal records") && stats.contains(" 0 dropped"),

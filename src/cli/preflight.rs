@@ -4,7 +4,7 @@
 //! limit-cycle monitor, [`Guarded`]) with the settings of the parameter
 //! file's optional `[safety]` section.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use sbw::analysis::preflight::{preflight, DEFAULT_MIN_PM_DEG};
@@ -28,6 +28,11 @@ pub struct PreflightArgs {
     /// The smallest phase margin [deg] the preflight accepts.
     #[arg(long, value_name = "DEG", default_value_t = DEFAULT_MIN_PM_DEG, allow_negative_numbers = true)]
     pub min_pm: f64,
+    /// Take the delay from an earlier `sbw run` log instead: its measured
+    /// command-to-effect latency (p99, metadata `latency_p99_ms`) rounded
+    /// up to whole periods.
+    #[arg(long, value_name = "LOG")]
+    pub latency_from: Option<PathBuf>,
     /// Enable the drive even when the preflight refuses the loop (recorded
     /// in the log's metadata as `preflight = forced: …`).
     #[arg(long)]
@@ -38,6 +43,18 @@ pub struct PreflightArgs {
 /// returns the log metadata value (`passed: …` or `forced: …`), or the
 /// refusal as the error (exit code 1) unless `--force`.
 pub fn check(p: &Params, kind: Kind, a: &PreflightArgs) -> Result<String, Error> {
+    let delay = match &a.latency_from {
+        None => a.delay_samples,
+        Some(log) => {
+            let d = delay_from_log(log, p.ts)?;
+            println!("preflight: delay from {}: {} sample(s)", log.display(), d);
+            d
+        }
+    };
+    let a = &PreflightArgs {
+        delay_samples: delay,
+        ..a.clone()
+    };
     let r = preflight(p, kind, a.delay_samples, a.min_pm)?;
     let text = r.to_string();
     let summary = |verdict: &str| {
@@ -77,6 +94,32 @@ pub fn check(p: &Params, kind: Kind, a: &PreflightArgs) -> Result<String, Error>
         text, a.delay_samples, a.delay_samples
     )
     .into())
+}
+
+/// The samples of delay an earlier run measured: its p99 command-to-effect
+/// latency over the period `ts` \[s\], rounded up (a 1.000 ms echo at
+/// 1 kHz is 1 sample).
+pub fn delay_from_log(log: &Path, ts: f64) -> Result<u32, Error> {
+    let data = sbw::can::log::read::read(log)?;
+    let p99: f64 = data
+        .metadata
+        .get("latency_p99_ms")
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| {
+            format!(
+                "{}: no measured latency (`latency_p99_ms`) in the log's metadata (a log of `sbw run --out`)",
+                log.display()
+            )
+        })?;
+    let samples = data
+        .metadata
+        .get("latency_samples")
+        .and_then(|v| v.parse::<u64>().ok());
+    if samples == Some(0) || !(p99.is_finite() && p99 >= 0.0) {
+        return Err(format!("{}: the log measured no latency", log.display()).into());
+    }
+    // A hair of tolerance for the printed rounding (1.000 ms → 1, not 2).
+    Ok((p99 * 1e-3 / ts - 1e-6).ceil().max(0.0) as u32)
 }
 
 /// The runtime-safety settings of `sbw run`: the `[safety]` section of

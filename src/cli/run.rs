@@ -531,6 +531,8 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         args.fsync,
     )?;
     let mut st = RunStats::default();
+    // The drive's measured command-to-effect latency (`sbw_can::latency`).
+    let latency: Vec<(String, String)>;
     match bus {
         BusSpec::Virtual => {
             let (mut s, clock) = hil_session_with(
@@ -582,6 +584,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     ""
                 }
             );
+            latency = s.latency().summary();
             s.stop()?;
         }
         BusSpec::SocketCan(iface) => {
@@ -627,6 +630,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 );
             })?;
             println!("{summary}");
+            latency = s.latency().summary();
             s.stop()?;
         }
     }
@@ -639,6 +643,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             .map(|f| format!(" (first: {f})"))
             .unwrap_or_default()
     );
+    print_latency(&latency);
     if st.frames_lost > 0 {
         eprintln!(
             "warning: {} frames did not fit the per-period tap and were not logged",
@@ -647,7 +652,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     }
     if let Some((tx, lg)) = log {
         drop(tx);
-        let stats = lg.finish()?;
+        let stats = lg.finish_with(latency.clone())?;
         println!(
             "{}: {stats}",
             args.out
@@ -657,6 +662,29 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         );
     }
     Ok(())
+}
+
+/// The latency summary of [`sbw::can::latency::LatencyMeter::summary`]
+/// as two lines of the run summary.
+fn print_latency(summary: &[(String, String)]) {
+    let get = |k: &str| {
+        summary
+            .iter()
+            .find(|(key, _)| key == k)
+            .map_or("", |(_, v)| v.as_str())
+    };
+    println!(
+        "command-to-effect latency ({}): {} samples, p50 {} ms, p99 {} ms, max {} ms",
+        get("latency_source"),
+        get("latency_samples"),
+        get("latency_p50_ms"),
+        get("latency_p99_ms"),
+        get("latency_max_ms")
+    );
+    println!(
+        "  histogram [bucket from ms (100 µs wide): count]: {}",
+        get("latency_histogram")
+    );
 }
 
 /// `periods` calls of `body` at absolute 1 ms deadlines on the monotonic

@@ -60,6 +60,8 @@ pub mod driver;
 #[cfg(feature = "std")]
 pub mod hil;
 #[cfg(feature = "std")]
+pub mod latency;
+#[cfg(feature = "std")]
 pub mod log;
 #[cfg(feature = "std")]
 pub mod runtime;

@@ -31,6 +31,7 @@ use crate::clock::Clock;
 use crate::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
 use crate::driver::{DriveError, Feedback, MotorDriver};
 use crate::e2e::{E2eError, E2eStatus};
+use crate::latency::LatencyMeter;
 use crate::supervisor::{
     ConfigError, Observation, SafeState, SensorCycle, Supervisor, SupervisorConfig, Trip,
     TripReason,
@@ -94,6 +95,8 @@ pub struct Session<B: CanBus, D: MotorDriver, C: Controller<f64>> {
     supervisor: Supervisor,
     sensor: Option<TorqueSensorReceiver>,
     running: bool,
+    /// Command-to-effect latency of the drive ([`crate::latency`]).
+    latency: LatencyMeter,
 }
 
 impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
@@ -117,6 +120,7 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
             supervisor: Supervisor::new(supervisor).map_err(SessionError::Supervisor)?,
             sensor,
             running: false,
+            latency: LatencyMeter::new(),
         })
     }
 
@@ -247,6 +251,9 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
             controller_fault: self.controller.signals().fault,
         };
         self.supervisor.observe(&obs);
+        if let Some(fb) = &obs.feedback {
+            self.latency.feedback(fb);
+        }
 
         let mut measurement = None;
         let mut u = 0.0;
@@ -266,7 +273,10 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
         let mut sent = None;
         if out.send && !bus_dead {
             match self.driver.command(&mut self.bus, out.m_mot) {
-                Ok(()) => sent = Some(out.m_mot),
+                Ok(()) => {
+                    sent = Some(out.m_mot);
+                    self.latency.sent(now, out.m_mot);
+                }
                 Err(e) => {
                     let reason = match e {
                         DriveError::Bus(b) if b.is_fatal() => TripReason::Bus(b),
@@ -344,5 +354,12 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
     #[must_use]
     pub fn supervisor(&self) -> &Supervisor {
         &self.supervisor
+    }
+
+    /// The drive's measured command-to-effect latency since the session
+    /// was built ([`crate::latency`]).
+    #[must_use]
+    pub fn latency(&self) -> &LatencyMeter {
+        &self.latency
     }
 }

@@ -196,6 +196,22 @@ impl McapLog {
             .map_err(|e| mcap_err(&self.path, e))
     }
 
+    /// Add a metadata record `name` (e.g. a run summary known only at the
+    /// end: `sbw run`'s latency histogram).
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        pairs: &[(String, String)],
+    ) -> Result<(), LogError> {
+        let meta = mcap::records::Metadata {
+            name: name.into(),
+            metadata: pairs.iter().cloned().collect(),
+        };
+        self.writer
+            .write_metadata(&meta)
+            .map_err(|e| mcap_err(&self.path, e))
+    }
+
     /// Write the summary and index and close the file (`fsync`ed with
     /// [`LogOptions::fsync`]).
     pub fn finish(mut self) -> Result<(), LogError> {

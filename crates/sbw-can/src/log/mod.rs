@@ -236,6 +236,19 @@ impl Log {
         }
     }
 
+    /// Add a metadata record `name` (MCAP; a CSV file, whose metadata are
+    /// its header comments, ignores it).
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        pairs: &[(String, String)],
+    ) -> Result<(), LogError> {
+        match self {
+            Log::Mcap(l) => l.write_metadata(name, pairs),
+            Log::Csv(_) => Ok(()),
+        }
+    }
+
     /// Flush and close; for MCAP writes the summary and index.
     pub fn finish(self) -> Result<(), LogError> {
         match self {

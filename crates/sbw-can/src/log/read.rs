@@ -70,7 +70,8 @@ pub struct LogData {
     pub path: PathBuf,
     /// Its format.
     pub format: Format,
-    /// The metadata (`sbw` record of MCAP, `# key: value` lines of CSV).
+    /// The metadata (`sbw` and, where written at the end of a run,
+    /// `sbw_summary` records of MCAP; `# key: value` lines of CSV).
     pub metadata: BTreeMap<String, String>,
     /// One series per topic, in order of first appearance.
     pub topics: Vec<Series>,
@@ -290,7 +291,7 @@ pub fn read_mcap_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
     let mut metadata = BTreeMap::new();
     for rec in mcap::read::LinearReader::new(bytes).map_err(mcap_err)? {
         if let mcap::records::Record::Metadata(m) = rec.map_err(mcap_err)? {
-            if m.name == "sbw" {
+            if m.name == "sbw" || m.name == "sbw_summary" {
                 metadata.extend(m.metadata);
             }
         }

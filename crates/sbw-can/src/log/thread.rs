@@ -57,7 +57,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
@@ -379,6 +379,8 @@ impl fmt::Display for LoggerStats {
 pub struct Logger {
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<Result<LoggerStats, LoggerError>>>,
+    /// Metadata known only at the end ([`Logger::finish_with`]).
+    end_metadata: Arc<Mutex<Vec<(String, String)>>>,
 }
 
 struct Sink {
@@ -474,8 +476,12 @@ impl Sink {
         Ok(())
     }
 
-    fn finish(self) -> Result<LoggerStats, LoggerError> {
-        if let Some(log) = self.log {
+    fn finish(self, end: &Mutex<Vec<(String, String)>>) -> Result<LoggerStats, LoggerError> {
+        if let Some(mut log) = self.log {
+            let pairs = end.lock().map(|v| v.clone()).unwrap_or_default();
+            if !pairs.is_empty() {
+                log.write_metadata("sbw_summary", &pairs)?;
+            }
             log.finish()?;
         }
         if let Some((path, w)) = self.candump {
@@ -559,6 +565,8 @@ impl Logger {
         let (producer, mut consumer) = ring::channel(config.capacity);
         let stop = Arc::new(AtomicBool::new(false));
         let stop_flag = Arc::clone(&stop);
+        let end_metadata = Arc::new(Mutex::new(Vec::new()));
+        let end = Arc::clone(&end_metadata);
         let poll = config.poll;
         let flush_every = config.flush_interval;
         let batch = config.capacity.max(1);
@@ -596,7 +604,7 @@ impl Logger {
                     Ok(())
                 })();
                 sink.stats.dropped = consumer.dropped();
-                result.and_then(|()| sink.finish())
+                result.and_then(|()| sink.finish(&end))
             })
             .map_err(|source| LoggerError::Candump {
                 path: PathBuf::from("(logger thread)"),
@@ -611,6 +619,7 @@ impl Logger {
             Logger {
                 stop,
                 thread: Some(thread),
+                end_metadata,
             },
         ))
     }
@@ -625,7 +634,17 @@ impl Logger {
     /// Drain what is left, close the files (MCAP summary and index) and
     /// return the counts. Records pushed after this call starts may or
     /// may not be written.
-    pub fn finish(mut self) -> Result<LoggerStats, LoggerError> {
+    pub fn finish(self) -> Result<LoggerStats, LoggerError> {
+        self.finish_with(Vec::new())
+    }
+
+    /// [`finish`](Self::finish), first writing `pairs` as an MCAP metadata
+    /// record `sbw_summary` (what is known only at the end of a run, e.g.
+    /// `sbw run`'s measured latency).
+    pub fn finish_with(mut self, pairs: Vec<(String, String)>) -> Result<LoggerStats, LoggerError> {
+        if let Ok(mut v) = self.end_metadata.lock() {
+            *v = pairs;
+        }
         self.stop.store(true, Ordering::Release);
         match self.thread.take() {
             Some(t) => t.join().map_err(|_| LoggerError::Panicked)?,
