@@ -110,6 +110,11 @@
 //! good samples do not clear it — only `reset()` does (a supervisor decides
 //! when the sensors are trusted again).
 //!
+//! Runtime safety around any controller ([`Guarded`]) adds one more latched
+//! reason, [`FaultReason::LimitCycle`] (a sustained oscillation of `M_mot`
+//! or `M_tb` above 60 Hz, [`limit_cycle`]), with the same ramp, and the soft
+//! start after a start or reset ([`soft_start`]).
+//!
 //! ## Bumpless switching
 //!
 //! [`Haptic`] keeps the inactive controllers' filters tracking the
