@@ -155,3 +155,42 @@ fn the_first_50_ms_stay_within_1_nm_whatever_the_encoder_angle() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("soft_start.json"), json).unwrap();
 }
+
+#[test]
+fn a_reset_and_a_new_start_ramp_in_again() {
+    let p = Params::chugh2018();
+    let (config, ex) = STARTS[1];
+    let plant = PlantSim::new(&p, config, ex, 5, &Options::default()).unwrap();
+    let clock = SimClock::new();
+    let bus = VirtualBus::new(clock.clone(), 5);
+    let mut virt = VirtualDrive::SensoWheel(VirtualSensoWheel::new(Default::default()));
+    if let VirtualDrive::SensoWheel(w) = &mut virt {
+        // Far from the encoder's zero: every law wants full torque.
+        w.inject_position_offset(3.0);
+    }
+    let sensor = TorqueSensorConfig::DEFAULT;
+    let hil = HilBus::new(&bus, plant, virt, Some(sensor), PlantStart::OnEnable).unwrap();
+    let l = Limits::default();
+    let h = Haptic::<f64>::try_new(&p, &l, Kind::OpenLoop).unwrap();
+    let c = Guarded::new(h, &SafetyConfig::DEFAULT, &l, p.ts).unwrap();
+    let driver: Box<dyn MotorDriver> = Box::new(SensoWheel::new(SensoWheelConfig::default()));
+    let mut s = Session::new(hil, driver, c, SupervisorConfig::default(), Some(sensor)).unwrap();
+    type Host = Session<HilBus, Box<dyn MotorDriver>, Guarded<f64, Haptic<f64>>>;
+    let run = |s: &mut Host, n: usize| {
+        (0..n)
+            .map(|_| {
+                let t = s.bus().rig().next_tick();
+                clock.advance_to(t);
+                s.tick(clock.now()).sent.unwrap_or(0.0).abs()
+            })
+            .fold(0.0f64, f64::max)
+    };
+    s.start(&clock).unwrap();
+    assert!(run(&mut s, 50) <= 1.0);
+    // Ramped in: full torque (the open loop at 3 rad wants c_ref · 3 ≫ 7.5).
+    assert!(run(&mut s, 300) > 7.0);
+    s.reset();
+    s.start(&clock).unwrap();
+    let again = run(&mut s, 50);
+    assert!(again <= 1.0, "{again}");
+}
