@@ -440,6 +440,11 @@ fn sosfilt_py<'py>(
 /// dtype
 ///     ``"float64"`` or ``"float32"``: the haptic controller's arithmetic
 ///     (the world is always float64, and so is the result).
+/// limit_cycle
+///     The limit-cycle monitor of ``sbw simulate`` (on by default): a
+///     sustained oscillation of the command or the measured torque above
+///     60 Hz latches a fault (``controller.fault`` = 1) and the command
+///     ramps to zero. ``False`` switches it off (a linear comparison).
 ///
 /// Returns
 /// -------
@@ -503,12 +508,12 @@ fn sosfilt_py<'py>(
         params, controller, config, excitation, duration, seed = None, *,
         oversampling = None, delay_samples = None, drive_limit = None, m_max = None,
         quantum = None, rate_max = None, sensors = None, torque_noise = None,
-        angle_noise = None, c_ref = None, k_ref = None, dtype = None
+        angle_noise = None, c_ref = None, k_ref = None, dtype = None, limit_cycle = None
     ),
     text_signature = "(params, controller, config, excitation, duration, seed=0, *, \
         oversampling=10, delay_samples=0, drive_limit=7.5, m_max=7.5, quantum=None, \
         rate_max=None, sensors='rig', torque_noise=0.0, angle_noise=0.0, c_ref=None, \
-        k_ref=None, dtype='float64')"
+        k_ref=None, dtype='float64', limit_cycle=True)"
 )]
 #[allow(clippy::too_many_arguments)]
 fn simulate_py<'py>(
@@ -531,6 +536,7 @@ fn simulate_py<'py>(
     c_ref: Option<&Bound<'py, PyAny>>,
     k_ref: Option<&Bound<'py, PyAny>>,
     dtype: Option<&Bound<'py, PyAny>>,
+    limit_cycle: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let setup = simulate::Setup::parse(
         &simulate::RawArgs {
@@ -554,6 +560,7 @@ fn simulate_py<'py>(
             c_ref,
             k_ref,
             dtype,
+            limit_cycle,
         },
     )?;
     let trace = match setup.precision {

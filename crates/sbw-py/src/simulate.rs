@@ -302,6 +302,8 @@ pub struct RawOptions<'a, 'py> {
     pub k_ref: Option<&'a Bound<'py, PyAny>>,
     /// `dtype`: `"float64"` (default) or `"float32"`.
     pub dtype: Option<&'a Bound<'py, PyAny>>,
+    /// `limit_cycle`: the limit-cycle monitor (bool, default `True`).
+    pub limit_cycle: Option<&'a Bound<'py, PyAny>>,
 }
 
 /// A validated run.
@@ -376,6 +378,14 @@ impl Setup {
             limits.rate_max = Some(checked(Field::RateMax, v)?);
         }
         options.limits = limits;
+        if let Some(v) = o.limit_cycle {
+            let on: bool = v.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err("limit_cycle must be True or False")
+            })?;
+            if !on {
+                options.safety = sbw_core::control::SafetyConfig::OFF;
+            }
+        }
         let mut sensors = match o.sensors {
             None => Sensors::rig(0),
             Some(v) => match string("sensors", v)?.as_str() {

@@ -64,6 +64,9 @@ LINEAR: Dict[str, Any] = dict(
     m_max=1e6,
     drive_limit=1e6,
     delay_samples=0,
+    # The limit-cycle monitor would latch the marginal start torque loop's
+    # growing ~150 Hz mode: a linear comparison runs without it.
+    limit_cycle=False,
 )
 
 

@@ -534,11 +534,19 @@ def test_the_delayed_open_loop_is_unstable(start: Any) -> None:
     # With a one-sample delay the open loop on the start reference is
     # unstable (|z| = 1.10 at 120 Hz, sbw_core::control::torque): the
     # oscillation grows until the command saturates, and stays finite.
-    r = sbw.simulate(start, "open", "impedance", "step", 2.0, delay_samples=1)
+    r = sbw.simulate(start, "open", "impedance", "step", 2.0, delay_samples=1, limit_cycle=False)
     late = slice(r["t"].size // 2, None)
     assert r["controller.saturated"][late].mean() > 0.3
     assert np.abs(r["command.m_mot"]).max() == 7.5
     assert all(np.isfinite(v).all() for v in r.values())
+    # With the limit-cycle monitor (the default) the oscillation is latched
+    # as a fault within 100 ms of the command first saturating, and the
+    # command ramps to exactly 0 (100 Nm/s: at most 76 periods).
+    g = sbw.simulate(start, "open", "impedance", "step", 2.0, delay_samples=1)
+    first_sat = int(np.argmax(np.abs(r["command.m_mot"]) == 7.5))
+    latched = int(np.argmax(g["controller.fault"] == 1.0))
+    assert g["controller.fault"][-1] == 1.0 and 0 < latched - first_sat <= 100
+    assert (g["command.m_mot"][latched + 76 :] == 0.0).all()
 
 
 def test_an_implausible_measurement_faults_and_ramps_to_zero(start: Any) -> None:

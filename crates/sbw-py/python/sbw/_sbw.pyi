@@ -311,6 +311,7 @@ def simulate(
     c_ref: float | None = None,
     k_ref: float | None = None,
     dtype: Literal["float64", "float32"] = "float64",
+    limit_cycle: bool = True,
 ) -> dict[str, _F64]:
     """Run the closed loop and return its time series, one value per period.
 
@@ -375,6 +376,11 @@ def simulate(
     dtype
         ``"float64"`` or ``"float32"``: the haptic controller's arithmetic
         (the world is always float64, and so is the result).
+    limit_cycle
+        The limit-cycle monitor of ``sbw simulate`` (on by default): a
+        sustained oscillation of the command or the measured torque above
+        60 Hz latches a fault (``controller.fault`` = 1) and the command
+        ramps to zero. ``False`` switches it off (a linear comparison).
 
     Returns
     -------
