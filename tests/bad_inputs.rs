@@ -104,14 +104,9 @@ fn rows() -> Vec<Row> {
         p.gains.torque.ki = 110.0;
         file("unrobust.toml", p.to_toml().as_bytes())
     };
-    let safety_key = file(
-        "safety_key.toml",
-        format!("{toml}\n[safety.limit_cycle]\ncorner = 40.0\n").as_bytes(),
-    );
-    let safety_tau = file(
-        "safety_tau.toml",
-        format!("{toml}\n[safety.limit_cycle]\ntau = 0.0\n").as_bytes(),
-    );
+    // `params show` prints the `[safety]` defaults: replace a line of it.
+    let safety_key = with("safety_key.toml", "corner_hz = 60.0", "corner = 60.0");
+    let safety_tau = with("safety_tau.toml", "tau = 0.01", "tau = 0.0");
     let log = good_log();
     let bytes = std::fs::read(&log).unwrap();
     let truncated = file("truncated.mcap", &bytes[..bytes.len() / 2]);

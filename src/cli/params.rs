@@ -9,7 +9,8 @@ use super::{load_params, Error};
 /// `sbw params …`
 #[derive(Subcommand)]
 pub enum ParamsCommand {
-    /// Print a parameter set as TOML (a preset by default).
+    /// Print a parameter set as TOML (a preset by default), with its
+    /// runtime-safety section (`[safety]`: the file's, else the defaults).
     Show {
         /// Built-in preset name.
         #[arg(long)]
@@ -32,10 +33,17 @@ pub fn run(cmd: &ParamsCommand) -> Result<(), Error> {
     match cmd {
         ParamsCommand::Show { preset, params } => {
             let p = load_params(params.as_deref(), preset.as_deref())?;
-            print!("{}", p.to_toml());
+            let safety = super::preflight::safety(params.as_deref(), p.ts)?;
+            print!(
+                "{}\n{}",
+                p.to_toml(),
+                sbw::core::params::safety_file::safety_to_toml(&safety)
+            );
         }
         ParamsCommand::Check { file } => {
-            let _ = load_params(Some(file), None)?;
+            let p = load_params(Some(file), None)?;
+            // The optional `[safety]` section too.
+            let _ = super::preflight::safety(Some(file), p.ts)?;
             println!("{}: ok", file.display());
         }
         ParamsCommand::List => {

@@ -300,8 +300,11 @@ pub fn print_metrics(m: &Metrics) {
 pub fn run(a: &SimulateArgs) -> Result<(), Error> {
     let p = load_params(a.params.as_deref(), a.preset.as_deref())?;
     let mut s = scenario(a);
-    // The limit-cycle monitor by default; the file's `[safety]` section.
-    s.options.safety = super::preflight::safety_or(a.params.as_deref(), p.ts, Options::SAFETY)?;
+    // The limit-cycle monitor: the file's `[safety.limit_cycle]`, else the
+    // default. No soft start: the simulated loop starts at rest with its
+    // states consistent (the file's `[safety.soft_start]` is for `sbw run`).
+    s.options.safety.limit_cycle =
+        super::preflight::safety_or(a.params.as_deref(), p.ts, Options::SAFETY)?.limit_cycle;
     let mut sim = build(&s, &p)?;
     let periods = s.periods(p.ts);
     let trace = run_loop(&mut sim, periods, "simulate");
