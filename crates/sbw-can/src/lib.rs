@@ -15,6 +15,7 @@
 //! | `driver` | the `MotorDriver` trait; SENSO-Wheel and ODrive drivers (bring-up, enable, torque, feedback, status) | yes |
 //! | `session` | one period of controller + driver + torque sensor + supervisor against a bus (`sbw run`'s loop body) | yes |
 //! | `runtime` | the 1 kHz absolute-deadline loop, jitter histogram, real-time setup | yes |
+//! | `latency` | the drive's measured command-to-effect latency (torque echo or frame timing), kept by the session | yes |
 //! | `log` | MCAP and CSV signal logs, the SPSC ring and logging thread, `candump -L` logs, reading and recovery | yes |
 //! | `hil` | virtual SENSO-Wheel / ODrive / torque-sensor nodes simulating the rig | yes |
 //!
