@@ -212,9 +212,13 @@ fn sensor_nodata(r: &TripReason) -> bool {
     )
 }
 
-/// The controller's limit-cycle monitor latched (issue 16).
+/// The controller's limit-cycle monitor latched (issue 16), with its
+/// message.
 fn limit_cycle(r: &TripReason) -> bool {
+    let text = r.to_string();
     matches!(r, TripReason::Controller(f) if f.reason == FaultReason::LimitCycle)
+        && (text == "controller fault: m_mot limit cycle (sustained oscillation)"
+            || text == "controller fault: m_tb limit cycle (sustained oscillation)")
 }
 
 /// A limit cycle, if the delay starts one, is latched within this many
