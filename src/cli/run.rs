@@ -41,11 +41,12 @@ use sbw::can::log::Channel;
 use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
 use sbw::can::session::{Session, TickReport};
 use sbw::can::supervisor::{SafeState, SupervisorConfig};
-use sbw::core::control::{Controller, Haptic, Kind, Limits};
+use sbw::core::control::{Controller, Haptic, Kind, Limits, SafetyConfig};
 use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
+use super::preflight::{self as safety, PreflightArgs, RunController};
 use super::simulate::controller_parser;
 use super::{load_params_or, Error};
 
@@ -126,6 +127,8 @@ pub struct RunArgs {
     /// Seed of the virtual rig's driver and sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    preflight: PreflightArgs,
 }
 
 /// The time limits of bring-up and of the supervisor. The defaults are
@@ -354,7 +357,7 @@ pub fn virtual_drive(
 
 /// A session on the virtual bus against the simulated rig, brought up and
 /// enabled (in simulated time).
-pub type HilSession = Session<Tap<HilBus, TAP_FRAMES>, Box<dyn MotorDriver>, Haptic<f64>>;
+pub type HilSession = Session<Tap<HilBus, TAP_FRAMES>, Box<dyn MotorDriver>, RunController>;
 
 /// Distinct identifiers a SocketCAN run counts by id (bring-up
 /// diagnosis, the run's summary); further ones are counted together.
@@ -364,7 +367,8 @@ const CENSUS_IDS: usize = 32;
 /// has a handful; more are counted as lost).
 pub const TAP_FRAMES: usize = 64;
 
-/// Build, bring up and enable a session of `kind` over the virtual bus.
+/// Build, bring up and enable a session of `kind` over the virtual bus
+/// (default runtime safety, [`SafetyConfig::DEFAULT`]).
 pub fn hil_session(
     p: &Params,
     kind: Kind,
@@ -373,6 +377,30 @@ pub fn hil_session(
     excitation: Excitation,
     seed: u64,
     timing: &Timing,
+) -> Result<(HilSession, SimClock), Error> {
+    hil_session_with(
+        p,
+        kind,
+        motor,
+        node_id,
+        excitation,
+        seed,
+        timing,
+        &SafetyConfig::DEFAULT,
+    )
+}
+
+/// [`hil_session`] with the runtime-safety settings `safety`.
+#[allow(clippy::too_many_arguments)]
+pub fn hil_session_with(
+    p: &Params,
+    kind: Kind,
+    motor: DriveKind,
+    node_id: u8,
+    excitation: Excitation,
+    seed: u64,
+    timing: &Timing,
+    safety: &SafetyConfig,
 ) -> Result<(HilSession, SimClock), Error> {
     let clock = SimClock::new();
     let bus = VirtualBus::new(clock.clone(), seed);
@@ -385,7 +413,7 @@ pub fn hil_session(
         Some(sensor),
         PlantStart::OnEnable,
     )?;
-    let h = Haptic::<f64>::try_new(p, &Limits::default(), kind)?;
+    let h = safety::controller(p, &Limits::default(), kind, safety)?;
     let mut s = Session::new(
         Tap::new(hil),
         host_driver(motor, node_id, timing)?,
@@ -454,7 +482,7 @@ fn hil_tick(s: &mut HilSession, clock: &SimClock, t0: Duration) -> (Duration, Ti
     let smp = sample(
         (at - t0).as_secs_f64(),
         &r,
-        s.controller(),
+        s.controller().inner(),
         Some(&last),
         m_arm,
         ex,
@@ -625,6 +653,18 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     let p = args.source.load()?;
     let kind = args.controller;
     let periods = (args.duration / p.ts).round() as u64;
+    let safety_cfg = safety::safety(args.source.params.as_deref(), p.ts)?;
+    // The arguments' own errors first, then the preflight: before a log
+    // is created and anything enabled.
+    if args.motor == DriveKind::ODrive {
+        node(args.node_id)?;
+    }
+    if let Some(path) = &args.out {
+        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
+            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        }
+    }
+    let verdict = safety::check(&p, kind, &args.preflight)?;
     let meta = [
         ("controller", kind.to_string()),
         ("bus", args.bus.clone()),
@@ -632,6 +672,11 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         ("config", "impedance".to_string()),
         ("params_toml", p.to_toml()),
         ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("preflight", verdict),
+        (
+            "safety_toml",
+            sbw::core::params::safety_file::safety_to_toml(&safety_cfg),
+        ),
     ];
     let iface = match &bus {
         BusSpec::Virtual => "vcan-virtual".to_string(),
@@ -645,9 +690,11 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         args.fsync,
     )?;
     let mut st = RunStats::default();
+    // The drive's measured command-to-effect latency (`sbw_can::latency`).
+    let latency: Vec<(String, String)>;
     match bus {
         BusSpec::Virtual => {
-            let (mut s, clock) = hil_session(
+            let (mut s, clock) = hil_session_with(
                 &p,
                 kind,
                 args.motor,
@@ -655,6 +702,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 RIG_EXCITATION,
                 args.seed,
                 &args.timing,
+                &safety_cfg,
             )?;
             let t0 = s.bus().inner().rig().next_tick();
             {
@@ -696,6 +744,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     ""
                 }
             );
+            latency = s.latency().summary();
             s.stop()?;
         }
         BusSpec::SocketCan(iface) => {
@@ -708,7 +757,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             bus.set_filters(&[Filter::ACCEPT_ALL])
                 .map_err(|e| format!("socketcan:{iface}: cannot set the receive filter: {e}"))?;
             let clock = RtClock::new();
-            let h = Haptic::<f64>::try_new(&p, &Limits::default(), kind)?;
+            let h = safety::controller(&p, &Limits::default(), kind, &safety_cfg)?;
             let sensor = TorqueSensorConfig::DEFAULT;
             let mut s = Session::new(
                 Tap::<_, TAP_FRAMES>::new(Census::<_, CENSUS_IDS>::new(bus)),
@@ -745,7 +794,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 let smp = sample(
                     (now - t0).as_secs_f64(),
                     &r,
-                    s.controller(),
+                    s.controller().inner(),
                     None,
                     f64::NAN,
                     nan,
@@ -769,6 +818,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 sent as f64 / elapsed
             );
             println!("received by id: {}", s.bus().inner());
+            latency = s.latency().summary();
             s.stop()?;
         }
     }
@@ -781,6 +831,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             .map(|f| format!(" (first: {f})"))
             .unwrap_or_default()
     );
+    print_latency(&latency);
     if st.frames_lost > 0 {
         eprintln!(
             "warning: {} frames did not fit the per-period tap and were not logged",
@@ -789,7 +840,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     }
     if let Some((tx, lg)) = log {
         drop(tx);
-        let stats = lg.finish()?;
+        let stats = lg.finish_with(latency.clone())?;
         println!(
             "{}: {stats}",
             args.out
@@ -799,6 +850,29 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         );
     }
     Ok(())
+}
+
+/// The latency summary of [`sbw::can::latency::LatencyMeter::summary`]
+/// as two lines of the run summary.
+fn print_latency(summary: &[(String, String)]) {
+    let get = |k: &str| {
+        summary
+            .iter()
+            .find(|(key, _)| key == k)
+            .map_or("", |(_, v)| v.as_str())
+    };
+    println!(
+        "command-to-effect latency ({}): {} samples, p50 {} ms, p99 {} ms, max {} ms",
+        get("latency_source"),
+        get("latency_samples"),
+        get("latency_p50_ms"),
+        get("latency_p99_ms"),
+        get("latency_max_ms")
+    );
+    println!(
+        "  histogram [bucket from ms (100 µs wide): count]: {}",
+        get("latency_histogram")
+    );
 }
 
 /// `periods` calls of `body` at absolute 1 ms deadlines on the monotonic
