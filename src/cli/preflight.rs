@@ -90,7 +90,7 @@ pub fn check(p: &Params, kind: Kind, a: &PreflightArgs) -> Result<String, Error>
     }
     Err(format!(
         "{}refusing to enable the drive: the {kind} loop fails the preflight at {} sample(s) of command delay \
-         (choose gains with margin, e.g. `sbw tune --domain discrete --delay {}`, or override with --force)",
+         (use the `rig` preset, designed for one sample of delay, or gains with margin, e.g. `sbw tune --domain discrete --delay {}`; or override with --force)",
         text, a.delay_samples, a.delay_samples
     )
     .into())
