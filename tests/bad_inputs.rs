@@ -277,7 +277,7 @@ fn rows() -> Vec<Row> {
         r(
             "network",
             "run: CAN interface that does not exist",
-            s(&["run", "--force", "--bus", "socketcan:sbwnope0", "--duration", "1"]),
+            s(&["run", "--bus", "socketcan:sbwnope0", "--duration", "1"]),
             1,
             "socketcan:sbwnope0: cannot open",
         ),

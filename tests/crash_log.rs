@@ -44,9 +44,6 @@ fn run_and_kill(out: &Path, growths: usize) -> (Duration, Vec<(Duration, u64)>) 
     let mut child = Command::new(env!("CARGO_BIN_EXE_sbw"))
         .args([
             "run",
-            // The defaults fail the preflight at one sample of delay
-            // (issue 15): not what this test is about.
-            "--force",
             "--bus",
             "virtual",
             "--realtime",
@@ -254,7 +251,6 @@ fn a_killed_run_keeps_all_but_the_last_flush_interval() {
     let out = Command::new(env!("CARGO_BIN_EXE_sbw"))
         .args([
             "run",
-            "--force",
             "--realtime",
             "--duration",
             "3",

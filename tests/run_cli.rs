@@ -19,11 +19,10 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
         for controller in ["open", "torque", "position"] {
             let out = tmp(&format!("{motor}-{controller}.mcap"));
             let dump = tmp(&format!("{motor}-{controller}.log"));
-            // `--force`: the `chugh2018` defaults fail the preflight at
-            // one sample of delay (issue 15); the run is recorded as forced.
+            // The default `rig` preset passes the preflight at one sample
+            // of delay; the log records it as passed.
             let (code, stdout, err) = sbw(&[
                 "run",
-                "--force",
                 "--bus",
                 "virtual",
                 "--motor",
@@ -55,11 +54,11 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
             );
             let bytes = std::fs::read(&out).unwrap();
             assert!(bytes.starts_with(b"\x89MCAP0\r\n") && bytes.len() > 10_000);
-            // The metadata record (uncompressed) says the preflight was
-            // overridden, with the margins.
+            // The metadata record (uncompressed) says the preflight
+            // passed, with the margins.
             let has = |needle: &[u8]| bytes.windows(needle.len()).any(|w| w == needle);
             assert!(
-                has(b"preflight") && (has(b"forced: ") || has(b"passed: ")),
+                has(b"preflight") && has(b"passed: ") && !has(b"forced: "),
                 "{motor} {controller}: no preflight metadata"
             );
             assert!(has(b"safety_toml") && has(b"[safety.limit_cycle]"));
@@ -74,7 +73,6 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
                 // The preflight takes the delay from this log: 1 sample.
                 let (code, text, err) = sbw(&[
                     "run",
-                    "--force",
                     "--controller",
                     "position",
                     "--duration",
@@ -115,6 +113,36 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
     }
 }
 
+/// `chugh2018`'s torque loop fails the preflight at one sample of delay
+/// (issue 15); `--force` runs it anyway, says so and records it.
+#[test]
+fn forced_preflight_is_announced_and_recorded() {
+    let out = tmp("forced.mcap");
+    let args = [
+        "run",
+        "--preset",
+        "chugh2018",
+        "--controller",
+        "torque",
+        "--duration",
+        "0.2",
+    ];
+    let (code, _, err) = sbw(&args);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("refusing to enable the drive"), "{err}");
+    let mut forced = args.to_vec();
+    forced.extend(["--force", "--out", out.to_str().unwrap()]);
+    let (code, stdout, err) = sbw(&forced);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("preflight FORCED"), "{stdout}");
+    let bytes = std::fs::read(&out).unwrap();
+    let has = |needle: &[u8]| bytes.windows(needle.len()).any(|w| w == needle);
+    assert!(
+        has(b"forced: ") && has(b"L_o_M"),
+        "no forced preflight in the log"
+    );
+}
+
 #[test]
 fn bad_arguments_and_missing_interfaces_are_clear_errors() {
     for (args, want) in [
@@ -133,14 +161,7 @@ fn bad_arguments_and_missing_interfaces_are_clear_errors() {
             "logs to .mcap",
         ),
         (
-            vec![
-                "run",
-                "--force",
-                "--bus",
-                "socketcan:sbwnope0",
-                "--duration",
-                "1",
-            ],
+            vec!["run", "--bus", "socketcan:sbwnope0", "--duration", "1"],
             "socketcan:sbwnope0: cannot open",
         ),
         (

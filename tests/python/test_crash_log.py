@@ -33,7 +33,7 @@ def run_and_kill(out: Path, growths: int = 5) -> float:
     if not Path(SBW).exists():
         pytest.skip(f"sbw binary not built at {SBW}")
     # --force: the defaults fail the preflight at one sample of delay (issue 15).
-    cmd = [SBW, "run", "--force", "--bus", "virtual", "--realtime", "--duration", "120",
+    cmd = [SBW, "run", "--bus", "virtual", "--realtime", "--duration", "120",
            "--flush-interval-ms", str(FLUSH_MS), "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
