@@ -389,7 +389,7 @@ pub fn objective_rig(p: &Params) -> f64 {
     }
 }
 
-/// The joint search of R1–R8 and R10 ([`run_joint_calibration`]): [`DIMS`]
+/// The joint search of R1–R8 and R10 (the ignored test `run_joint_calibration`): [`DIMS`]
 /// plus the torque-feedback low-pass `H` (its `ω`, `ζ`; beyond the paper).
 pub const JOINT_DIMS: [Dim; 19] = {
     let mut d = [Dim {
