@@ -351,6 +351,19 @@ fn controllers(c: &mut Criterion) {
         "torque/f32",
         TorqueControl::<f32>::try_new(&p, &l).unwrap(),
     );
+    // The rig preset's torque control: the same law with the feedback
+    // low-pass H on M_tb (one more state-variable section per step).
+    let rig = Params::rig();
+    bench_controller(
+        &mut g,
+        "torque_filtered/f64",
+        TorqueControl::<f64>::try_new(&rig, &l).unwrap(),
+    );
+    bench_controller(
+        &mut g,
+        "torque_filtered/f32",
+        TorqueControl::<f32>::try_new(&rig, &l).unwrap(),
+    );
     bench_controller(
         &mut g,
         "position/f64",

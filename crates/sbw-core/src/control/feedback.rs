@@ -48,7 +48,7 @@ impl<T: Real> MtbFilter<T> {
 
     /// Filter one sample of `M_tb` \[Nm\] (the identity without a filter,
     /// bit for bit).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn process(&mut self, m_tb: T) -> T {
         match &mut self.section {
             Some(s) => s.process(m_tb),

@@ -109,7 +109,7 @@ pub(crate) struct TorqueFilters<T: Real> {
 }
 
 impl<T: Real> Filters<T> for TorqueFilters<T> {
-    #[inline]
+    #[inline(always)]
     fn process(&mut self, m: &Measurement<T>) -> Inputs<T> {
         let mut x = self.reference.process(m);
         // Without a filter this is `M_tb,ref − M_tb` bit for bit.
