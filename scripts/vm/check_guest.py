@@ -280,7 +280,14 @@ def main() -> int:
         if name.startswith(("run-", "late-", "interop-")):
             steady_state(name, fig)
         if name.startswith("late-") and fig.get("bring_up_ms") is not None:
-            check(fig["bring_up_ms"] >= 900, f"{name}: the host waited for the late drive ({fig['bring_up_ms']} ms ≥ 900 ms)")
+            # The drive starts 1 s after the host process; the host's own
+            # start (the preflight's analysis, slow in the guest) eats into
+            # that second, so the wait is not gated on it. What is checked is
+            # that the host waited past the bring-up the old code allowed
+            # before failing (100 ms SENSO-Wheel, 300 ms ODrive).
+            old = 300 if "odrive" in name else 100
+            check(fig["bring_up_ms"] > old,
+                  f"{name}: the host waited for the late drive ({fig['bring_up_ms']} ms > the old {old} ms limit)")
 
     print("injected frames")
     inj_rows = []
