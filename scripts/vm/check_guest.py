@@ -240,7 +240,7 @@ INJECTIONS = {
     "wrong-dlc-0f0": ("0x0F0 torque sensor with 1 byte instead of 4", True, r"torque sensor E2E ERROR"),
     "e2e-crc": ("0x0F0 with a wrong CRC", True, r"torque sensor E2E ERROR"),
     "e2e-counter": ("0x0F0 with alive counter 15 (never sent), CRC not matching", True, r"torque sensor E2E ERROR"),
-    "stale-211": ("0x211 with a stale position (720°)", True, r"implausible motor angle jump"),
+    "stale-211": ("0x211 with a stale position (90000°, 250 turns)", True, r"implausible motor angle jump"),
 }
 
 

@@ -120,9 +120,12 @@ inject e2e-crc odrive 0F0#00050000
 # CRC of byte 0 left as the sender computed it for another counter.
 inject e2e-counter odrive 0F0#A50F1000
 # A stale feedback frame with a position the wheel is nowhere near:
-# 720 degrees (80000 increments, 12.6 rad; detected while the host's
-# period is under 25 ms at --max-rate 500).
-inject stale-211 sensowheel 211#8038010000000000
+# 90000 degrees (10^7 increments of 0.009°, 1571 rad, 250 turns): an
+# implausible step for any stall of the slow guest under 3 s at
+# --max-rate 500. (720° was plausible after a 25 ms stall.) The wheel's
+# own answer usually follows it within the host's period: every feedback
+# frame is checked as it arrives (Supervisor::feedback_frame).
+inject stale-211 sensowheel 211#8096980000000000
 
 # The flood: cangen as fast as it can (no gap) on an id nobody uses, for
 # the whole run. The loop reads at most 64 frames a period.

@@ -274,6 +274,7 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
         let mut bus_error: Option<BusError> = None;
         let mut frames = 0u32;
         let sensor_id = self.sensor.map(|s| u32::from(s.config().id.as_raw()));
+        let mut seen_seq = self.driver.feedback().map(|fb| fb.seq);
         for _ in 0..MAX_FRAMES_PER_TICK {
             match self.bus.try_receive() {
                 Ok(Some(f)) => {
@@ -281,6 +282,16 @@ impl<B: CanBus, D: MotorDriver, C: Controller<f64>> Session<B, D, C> {
                     self.counts.received += 1;
                     if self.driver.handle_frame(&f, now) {
                         self.counts.driver += 1;
+                        // Every feedback frame is checked for plausibility
+                        // as it comes: the period's observation sees only
+                        // the latest, which would hide an implausible frame
+                        // followed by a good one.
+                        if let Some(fb) = self.driver.feedback() {
+                            if Some(fb.seq) != seen_seq {
+                                seen_seq = Some(fb.seq);
+                                self.supervisor.feedback_frame(&fb);
+                            }
+                        }
                         continue;
                     }
                     match (&mut self.sensor, sensor_id) {

@@ -11,7 +11,7 @@
 //! | torque sensor E2E | a corrupted frame (`ERROR`) in [`e2e_error_limit`](SupervisorConfig::e2e_error_limit) consecutive periods (default 1: at once) | [`TripReason::TorqueSensor`] |
 //! | torque sensor freshness | no `OK` sample (`NODATA`, `REPEATED`, `WRONGSEQUENCE`) for [`sensor_timeout_cycles`](SupervisorConfig::sensor_timeout_cycles) periods (default 3) | [`TripReason::TorqueSensor`] with the last status |
 //! | torque sensor diagnosis | the sensor flags itself faulty or saturated, or sends the invalid marker | [`TripReason::SensorDiagnosis`] |
-//! | plausibility | a non-finite value; \|M_tb\| beyond the sensor range; an angle step faster than [`max_rate`](SupervisorConfig::max_rate) | [`TripReason::NonFinite`], [`TripReason::OutOfRange`], [`TripReason::AngleJump`] |
+//! | plausibility | a non-finite value; \|M_tb\| beyond the sensor range; an angle step faster than [`max_rate`](SupervisorConfig::max_rate) (each feedback frame as it arrives, [`feedback_frame`](SupervisorOf::feedback_frame), and the period's latest) | [`TripReason::NonFinite`], [`TripReason::OutOfRange`], [`TripReason::AngleJump`] |
 //! | torque sensor stuck | every fresh `M_tb` bit-for-bit the same while the motor turned 0.05 rad and the command spanned 1 Nm ([`frozen_m_tb`](SupervisorConfig::frozen_m_tb)) | [`TripReason::Frozen`] |
 //! | controller | the controller latched its own plausibility fault | [`TripReason::Controller`] |
 //! | bus | bus-off or an operating-system error ([`BusFaultOf::is_fatal`]) | [`TripReason::Bus`] |
@@ -571,6 +571,54 @@ impl<Os: Copy> SupervisorOf<Os> {
         self.fault
     }
 
+    /// Check one drive feedback sample as its frame arrives, before the
+    /// period's [`observe`](Self::observe): the plausibility checks of the
+    /// module table (finite values, the angle step against
+    /// [`max_rate`](SupervisorConfig::max_rate)) against the last good
+    /// sample, latching the trip at once. [`observe`](Self::observe) sees
+    /// only the period's latest sample, so a loop that reads several
+    /// feedback frames in one period (a drive answering twice, a stale or
+    /// corrupted frame from another node, a backlog after a stall) calls
+    /// this for each: an implausible frame followed by a plausible one
+    /// within the period is then still caught, not overwritten unseen.
+    ///
+    /// Each frame is judged against the last period's good sample, with
+    /// the time since it, exactly as `observe` judges the latest: frames
+    /// stamped with the time they were read (a backlog read at once after
+    /// a stall carries one time) cannot be judged against each other, and
+    /// the good sample moves only in `observe`. Before the first period
+    /// nothing is judged. The freshness count stays with `observe`.
+    pub fn feedback_frame(&mut self, fb: &Feedback) -> Option<TripOf<Os>> {
+        if self.fault.is_none() {
+            if let Some(reason) = self.implausible(fb) {
+                self.trip(reason, fb.at);
+            }
+        }
+        self.fault
+    }
+
+    /// The plausibility of the feedback sample `fb` against the last good
+    /// one.
+    fn implausible(&self, fb: &Feedback) -> Option<TripReasonOf<Os>> {
+        for (s, v) in [
+            (Signal::ThetaMot, fb.theta_mot),
+            (Signal::OmegaMot, fb.omega_mot),
+            (Signal::Command, fb.m_mot.unwrap_or(0.0)),
+        ] {
+            if !v.is_finite() {
+                return Some(TripReasonOf::NonFinite(s));
+            }
+        }
+        if let Some((prev, at)) = self.good_theta {
+            let dt = fb.at.saturating_sub(at).as_secs_f64();
+            let allowed = self.cfg.max_rate * dt + self.cfg.angle_tolerance;
+            if (fb.theta_mot - prev).abs() > allowed {
+                return Some(TripReasonOf::AngleJump);
+            }
+        }
+        None
+    }
+
     fn first_failure(&mut self, o: &ObservationOf<Os>) -> Option<TripReasonOf<Os>> {
         if let Some(e) = o.bus_error {
             if e.is_fatal() {
@@ -596,21 +644,8 @@ impl<Os: Copy> SupervisorOf<Os> {
             Some(fb) if Some(fb.seq) != self.last_seq => {
                 self.last_seq = Some(fb.seq);
                 self.missed_feedback = 0;
-                for (s, v) in [
-                    (Signal::ThetaMot, fb.theta_mot),
-                    (Signal::OmegaMot, fb.omega_mot),
-                    (Signal::Command, fb.m_mot.unwrap_or(0.0)),
-                ] {
-                    if !v.is_finite() {
-                        return Some(TripReasonOf::NonFinite(s));
-                    }
-                }
-                if let Some((prev, at)) = self.good_theta {
-                    let dt = fb.at.saturating_sub(at).as_secs_f64();
-                    let allowed = self.cfg.max_rate * dt + self.cfg.angle_tolerance;
-                    if (fb.theta_mot - prev).abs() > allowed {
-                        return Some(TripReasonOf::AngleJump);
-                    }
+                if let Some(reason) = self.implausible(&fb) {
+                    return Some(reason);
                 }
                 self.good_theta = Some((fb.theta_mot, fb.at));
                 theta = Some(fb.theta_mot);

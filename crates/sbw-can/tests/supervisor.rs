@@ -461,3 +461,63 @@ fn the_ramp_follows_the_slope_from_a_negative_command_and_never_passes_nan() {
     assert_eq!(n, 20, "1 Nm at 50 Nm/s = 20 periods");
     assert_eq!(prev, 0.0);
 }
+
+/// `feedback_frame` judges each frame of a period against the last
+/// period's good sample: an implausible frame trips even when a plausible
+/// one follows it in the period (the observation carries only the latest).
+#[test]
+fn an_implausible_frame_within_a_period_trips() {
+    let mut s = sup();
+    let mut feed = Feed::new();
+    for _ in 0..10 {
+        assert_eq!(s.observe(&feed.obs()), None);
+    }
+    let o = feed.obs();
+    let good = o.feedback.unwrap();
+    let stale = Feedback {
+        theta_mot: good.theta_mot + 12.6,
+        seq: good.seq.wrapping_sub(1),
+        ..good
+    };
+    assert_eq!(
+        s.feedback_frame(&stale).unwrap().reason,
+        TripReason::AngleJump
+    );
+    assert_eq!(
+        s.feedback_frame(&good).unwrap().reason,
+        TripReason::AngleJump,
+        "latched"
+    );
+    assert_eq!(s.observe(&o).unwrap().reason, TripReason::AngleJump);
+}
+
+/// A backlog read at once after a 20 ms stall: 20 frames with one read
+/// time, 10 mrad apart (10 rad/s). Each is plausible against the last
+/// period's sample 20 ms before (1 rad allowed at the default 50 rad/s);
+/// none trips, although consecutive frames differ by 10 times the
+/// tolerance with no time between their stamps.
+#[test]
+fn a_backlog_read_at_once_does_not_trip() {
+    let mut s = sup();
+    let mut feed = Feed::new();
+    for _ in 0..10 {
+        assert_eq!(s.observe(&feed.obs()), None);
+    }
+    let mut last = None;
+    for _ in 0..20 {
+        last = Some(feed.obs());
+    }
+    let o = last.unwrap();
+    let now = o.now;
+    let at = o.feedback.unwrap();
+    for k in 0..20u32 {
+        let fb = Feedback {
+            theta_mot: at.theta_mot - 0.01 * f64::from(19 - k),
+            seq: at.seq - (19 - k),
+            at: now,
+            ..at
+        };
+        assert_eq!(s.feedback_frame(&fb), None, "frame {k}");
+    }
+    assert_eq!(s.observe(&o), None);
+}
