@@ -126,6 +126,16 @@ def socketcan(out):
     ]:
         out.append(f"| {case} | {where} | {why or '—'} |")
     out.append("")
+    out.append("Found here: a stale 0x211 feedback frame that the wheel's own answer followed within the host's "
+               "period was never judged. The supervisor's plausibility check saw only the period's latest "
+               "sample, and the real answer overwrote the stale one (a CI run: \"stale-211 → no fault\"). "
+               "**Fixed**: every feedback frame is judged as it arrives (`Supervisor::feedback_frame`, called by "
+               "the session per frame) against the last period's good sample, with regression tests in "
+               "`crates/sbw-can/tests/feedback_frames.rs` that fail without the fix. The injected position is "
+               "now 90000° (it was 720°, which a 25 ms guest stall at `--max-rate 500` made plausible), and "
+               "frames are injected a fixed time after the host reports its drive up, not after the host "
+               "process starts (its start took up to 1 s in a loaded guest, and the frames then came before "
+               "its socket was open).\n")
     vm = ROOT / "target" / "socketcan-vm" / "results" / "socketcan.md"
     if vm.exists():
         out.append(vm.read_text().strip())

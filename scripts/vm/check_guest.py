@@ -361,11 +361,11 @@ def markdown(r: dict) -> str:
     for i in r.get("interop", []):
         for label, d in i.get("decode", {}).items():
             out.append(f"| {i['motor']} | {label} | {d['compared']} | {d['mismatches']} |")
-    out += ["", "Injected with `cansend` 0.8 s into a run under the open-loop controller (SENSO-Wheel for the 0x211 frames, ODrive for the others):", "", "| frame | control path | reaction |", "|---|---|---|"]
+    out += ["", "Injected with `cansend` 0.3 s after the host reported its drive up, in a run under the open-loop controller (SENSO-Wheel for the 0x211 frames, ODrive for the others):", "", "| frame | control path | reaction |", "|---|---|---|"]
     for row in r.get("injections", []):
         out.append(f"| {row['frame']} | {'yes' if row['control_path'] else 'no'} | {row['reaction']} |")
     for name, f in r.get("flood", {}).items():
-        out += ["", f"{name} (`cangen -g 0 -p 1`, id 0x555, for 2 s from 0.5 s into a 3 s run): {f.get('bus_frames')} frames on vcan0, "
+        out += ["", f"{name} (`cangen -g 0 -p 1`, id 0x555, for 2 s from 0.5 s after the drive came up, in a 3 s run): {f.get('bus_frames')} frames on vcan0, "
                 f"the loop read {f.get('counts', {}).get('received')} ({f.get('counts', {}).get('unknown')} of the flood), "
                 f"{f.get('missed')} deadlines missed (longest run {f.get('longest_overrun')}), {f['outcome']}."]
     return "\n".join(out) + "\n"

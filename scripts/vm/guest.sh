@@ -30,8 +30,13 @@ put_file() { # name path
 # pair CASE MOTOR CONTROLLER WHEEL_DELAY DURATION [sbw run args...]
 # sbw virtual-wheel in one process, sbw run in another; WHEEL_DELAY > 0
 # starts the wheel that many seconds after the host (a drive still
-# booting). Extra commands for the middle of the run come from $DURING
-# (run in the background 1 s after the host started).
+# booting). Extra commands for the middle of the run come from $DURING,
+# run in the background $DURING_AT seconds after the host reported its
+# drive up ("… up in N ms"): a fixed time after the host process started
+# was not enough, as the host's start (the preflight analysis) takes
+# 0.1-1 s in the slow guest, and an injected frame then came before the
+# host's socket was open or during bring-up. The wait is bounded (20 s);
+# a frame it sends late shows in the checks as the missing reaction.
 pair() {
   name=$1 motor=$2 ctrl=$3 delay=$4 dur=$5
   shift 5
@@ -43,16 +48,22 @@ pair() {
     wheel=$!
     sleep 0.5
   fi
+  rm -f /tmp/host.out
   if [ -n "$DURING" ]; then
-    (sleep "${DURING_AT:-1.5}"; eval "$DURING") > /tmp/during.out 2>&1 &
+    (i=0
+     while ! grep -q " up in " /tmp/host.out 2>/dev/null && [ $i -lt 200 ]; do sleep 0.1; i=$((i + 1)); done
+     [ $i -lt 200 ] || echo "the host did not report its drive up within 20 s; sending anyway"
+     sleep "${DURING_AT:-1.5}"; eval "$DURING") > /tmp/during.out 2>&1 &
     during=$!
   fi
   if [ "$delay" != 0 ]; then
     (sleep "$delay"; exec sbw virtual-wheel --bus socketcan:$IF --motor "$motor" --duration $((dur + 8)) $WHEEL_SLOW) > /tmp/wheel.out 2>&1 &
     wheel=$!
   fi
-  sbw run --bus socketcan:$IF --motor "$motor" --controller "$ctrl" --duration "$dur" $SLOW "$@" 2>&1
+  # To a file (for the wait above), printed when the run ends.
+  sbw run --bus socketcan:$IF --motor "$motor" --controller "$ctrl" --duration "$dur" $SLOW "$@" > /tmp/host.out 2>&1
   r=$?
+  cat /tmp/host.out
   [ -n "$DURING" ] && wait $during && sed 's/^/during: /' /tmp/during.out
   kill $wheel 2>/dev/null
   wait $wheel 2>/dev/null
@@ -105,8 +116,8 @@ inject() { # case motor frames...
   shift 2
   DURING=""
   for fr in "$@"; do DURING="$DURING cansend $IF $fr;"; done
-  # 0.8 s after the host started: bring-up took a few ms, the loop runs.
-  DURING_AT=0.8
+  # 0.3 s after the host reported its drive up: the loop runs.
+  DURING_AT=0.3
   pair "inject-$name" $motor open 0 2
   DURING= DURING_AT=
 }
