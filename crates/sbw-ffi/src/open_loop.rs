@@ -1,0 +1,211 @@
+//! Open loop: the C ABI of sbw-core's `OpenLoop`, the open-loop controller (9), Fig. 3(a): `M_mot = G_ref⁻¹F θ_mot`.
+//!
+//! One period of `step`: the reference inverse `G_ref⁻¹F` (8) on θ_mot (two state-variable sections) is the command, saturated.
+//! Storage: an `SbwOpenLoopF32` (`SBW_OPEN_LOOP_F32_SIZE` bytes, aligned to
+//! `SBW_STORAGE_ALIGN`) the caller owns.
+
+use core::mem::align_of;
+
+use sbw_core::control::OpenLoop;
+
+use crate::fault::SbwFault;
+use crate::law;
+use crate::params::{SbwLimits, SbwParams};
+use crate::status::{SbwField, SbwStatus};
+use crate::storage::{fits, Tag, SBW_STORAGE_ALIGN};
+
+/// Bytes of an `SbwOpenLoopF32` block: at least the size of the controller on every
+/// supported target (checked at compile time).
+pub const SBW_OPEN_LOOP_F32_SIZE: usize = 160;
+
+const _: () = assert!(fits::<OpenLoop<f32>>(SBW_OPEN_LOOP_F32_SIZE));
+const _: () = assert!(align_of::<SbwOpenLoopF32>() == SBW_STORAGE_ALIGN);
+
+/// Caller-provided storage of one open loop controller (f32). Declare it
+/// (static, stack, pool), pass it to `sbw_open_loop_f32_init`, never touch its bytes.
+#[repr(C, align(8))]
+pub struct SbwOpenLoopF32 {
+    _opaque: [u8; SBW_OPEN_LOOP_F32_SIZE],
+}
+
+/// Validate `params` and `limits`, design the controller (f64, rounded
+/// once to f32) and place it in `storage` (`size` bytes, normally
+/// `sizeof *storage`). Not for the control loop: it factors the reference
+/// and designs the filters.
+///
+/// Errors: `SBW_STATUS_NULL_POINTER`, `_MISALIGNED`, `_STORAGE_TOO_SMALL`,
+/// and the parameter errors of `sbw_validate` with `*field` (if `field`
+/// is not NULL) naming the parameter. On error the storage is left
+/// uninitialised.
+///
+/// # Safety
+/// `storage` is NULL or points to `size` writable bytes; `params`,
+/// `limits` NULL or readable; `field` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f32_init(
+    storage: *mut SbwOpenLoopF32,
+    size: usize,
+    params: *const SbwParams,
+    limits: *const SbwLimits,
+    field: *mut SbwField,
+) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        law::create(
+            storage.cast(),
+            size,
+            Tag::OpenLoopF32,
+            params,
+            limits,
+            field,
+            OpenLoop::<f32>::try_new,
+        )
+    }
+}
+
+/// One control period: motor angle `theta_mot` \[rad\] and torsion-bar
+/// torque `m_tb` \[Nm\] in, the saturated motor torque command
+/// `*m_mot` \[Nm\] out (positive resists a positive wheel motion, eq. (2)).
+/// Allocation-free, panic-free, O(1). A non-finite or implausible sample
+/// latches a fault and the command ramps to 0 (`sbw_open_loop_f32_fault`).
+///
+/// Errors: `SBW_STATUS_NULL_POINTER`, `_MISALIGNED`, `_NOT_INITIALISED`
+/// (nothing is stepped).
+///
+/// # Safety
+/// `c` is NULL or points to an `SbwOpenLoopF32`; `m_mot` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f32_step(
+    c: *mut SbwOpenLoopF32,
+    theta_mot: f32,
+    m_tb: f32,
+    m_mot: *mut f32,
+) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe { law::step::<f32, OpenLoop<f32>>(c.cast(), Tag::OpenLoopF32, theta_mot, m_tb, m_mot) }
+}
+
+/// Back to the state right after `sbw_open_loop_f32_init`; clears a latched fault.
+///
+/// # Safety
+/// `c` is NULL or points to an `SbwOpenLoopF32`.
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f32_reset(c: *mut SbwOpenLoopF32) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe { law::reset::<f32, OpenLoop<f32>>(c.cast(), Tag::OpenLoopF32) }
+}
+
+/// The latched fault into `*fault` (`SBW_SIGNAL_NONE` when none).
+///
+/// # Safety
+/// `c` is NULL or points to an `SbwOpenLoopF32`; `fault` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f32_fault(
+    c: *const SbwOpenLoopF32,
+    fault: *mut SbwFault,
+) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe { law::fault::<f32, OpenLoop<f32>>(c.cast(), Tag::OpenLoopF32, fault) }
+}
+
+/// Bytes of an `SbwOpenLoopF64` block: at least the size of the controller on every
+/// supported target (checked at compile time).
+#[cfg(feature = "f64")]
+pub const SBW_OPEN_LOOP_F64_SIZE: usize = 320;
+
+#[cfg(feature = "f64")]
+const _: () = assert!(fits::<OpenLoop<f64>>(SBW_OPEN_LOOP_F64_SIZE));
+#[cfg(feature = "f64")]
+const _: () = assert!(align_of::<SbwOpenLoopF64>() == SBW_STORAGE_ALIGN);
+
+/// Caller-provided storage of one open loop controller (f64). Declare it
+/// (static, stack, pool), pass it to `sbw_open_loop_f64_init`, never touch its bytes.
+#[cfg(feature = "f64")]
+#[repr(C, align(8))]
+pub struct SbwOpenLoopF64 {
+    _opaque: [u8; SBW_OPEN_LOOP_F64_SIZE],
+}
+
+/// Validate `params` and `limits`, design the controller (f64, rounded
+/// once to f64) and place it in `storage` (`size` bytes, normally
+/// `sizeof *storage`). Not for the control loop: it factors the reference
+/// and designs the filters.
+///
+/// Errors: `SBW_STATUS_NULL_POINTER`, `_MISALIGNED`, `_STORAGE_TOO_SMALL`,
+/// and the parameter errors of `sbw_validate` with `*field` (if `field`
+/// is not NULL) naming the parameter. On error the storage is left
+/// uninitialised.
+///
+/// # Safety
+/// `storage` is NULL or points to `size` writable bytes; `params`,
+/// `limits` NULL or readable; `field` NULL or writable.
+#[cfg(feature = "f64")]
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f64_init(
+    storage: *mut SbwOpenLoopF64,
+    size: usize,
+    params: *const SbwParams,
+    limits: *const SbwLimits,
+    field: *mut SbwField,
+) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        law::create(
+            storage.cast(),
+            size,
+            Tag::OpenLoopF64,
+            params,
+            limits,
+            field,
+            OpenLoop::<f64>::try_new,
+        )
+    }
+}
+
+/// One control period: motor angle `theta_mot` \[rad\] and torsion-bar
+/// torque `m_tb` \[Nm\] in, the saturated motor torque command
+/// `*m_mot` \[Nm\] out (positive resists a positive wheel motion, eq. (2)).
+/// Allocation-free, panic-free, O(1). A non-finite or implausible sample
+/// latches a fault and the command ramps to 0 (`sbw_open_loop_f64_fault`).
+///
+/// Errors: `SBW_STATUS_NULL_POINTER`, `_MISALIGNED`, `_NOT_INITIALISED`
+/// (nothing is stepped).
+///
+/// # Safety
+/// `c` is NULL or points to an `SbwOpenLoopF64`; `m_mot` NULL or writable.
+#[cfg(feature = "f64")]
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f64_step(
+    c: *mut SbwOpenLoopF64,
+    theta_mot: f64,
+    m_tb: f64,
+    m_mot: *mut f64,
+) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe { law::step::<f64, OpenLoop<f64>>(c.cast(), Tag::OpenLoopF64, theta_mot, m_tb, m_mot) }
+}
+
+/// Back to the state right after `sbw_open_loop_f64_init`; clears a latched fault.
+///
+/// # Safety
+/// `c` is NULL or points to an `SbwOpenLoopF64`.
+#[cfg(feature = "f64")]
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f64_reset(c: *mut SbwOpenLoopF64) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe { law::reset::<f64, OpenLoop<f64>>(c.cast(), Tag::OpenLoopF64) }
+}
+
+/// The latched fault into `*fault` (`SBW_SIGNAL_NONE` when none).
+///
+/// # Safety
+/// `c` is NULL or points to an `SbwOpenLoopF64`; `fault` NULL or writable.
+#[cfg(feature = "f64")]
+#[no_mangle]
+pub unsafe extern "C" fn sbw_open_loop_f64_fault(
+    c: *const SbwOpenLoopF64,
+    fault: *mut SbwFault,
+) -> SbwStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe { law::fault::<f64, OpenLoop<f64>>(c.cast(), Tag::OpenLoopF64, fault) }
+}
