@@ -4,7 +4,7 @@
 use sbw_core::control::{Fault, FaultReason, Signal};
 
 /// The signal a fault names.
-#[repr(C)]
+#[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SbwSignal {
     /// No fault latched.
@@ -21,7 +21,7 @@ pub enum SbwSignal {
 }
 
 /// Why the signal was rejected.
-#[repr(C)]
+#[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SbwFaultReason {
     /// No fault latched.

@@ -21,7 +21,7 @@ pub const SBW_OPEN_LOOP_F32_SIZE: usize = 160;
 const _: () = assert!(fits::<OpenLoop<f32>>(SBW_OPEN_LOOP_F32_SIZE));
 const _: () = assert!(align_of::<SbwOpenLoopF32>() == SBW_STORAGE_ALIGN);
 
-/// Caller-provided storage of one open loop controller (f32). Declare it
+/// Caller-provided storage of one open-loop controller (f32). Declare it
 /// (static, stack, pool), pass it to `sbw_open_loop_f32_init`, never touch its bytes.
 #[repr(C, align(8))]
 pub struct SbwOpenLoopF32 {
@@ -118,7 +118,7 @@ const _: () = assert!(fits::<OpenLoop<f64>>(SBW_OPEN_LOOP_F64_SIZE));
 #[cfg(feature = "f64")]
 const _: () = assert!(align_of::<SbwOpenLoopF64>() == SBW_STORAGE_ALIGN);
 
-/// Caller-provided storage of one open loop controller (f64). Declare it
+/// Caller-provided storage of one open-loop controller (f64). Declare it
 /// (static, stack, pool), pass it to `sbw_open_loop_f64_init`, never touch its bytes.
 #[cfg(feature = "f64")]
 #[repr(C, align(8))]

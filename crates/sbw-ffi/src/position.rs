@@ -21,7 +21,7 @@ pub const SBW_POSITION_F32_SIZE: usize = 224;
 const _: () = assert!(fits::<PositionControl<f32>>(SBW_POSITION_F32_SIZE));
 const _: () = assert!(align_of::<SbwPositionF32>() == SBW_STORAGE_ALIGN);
 
-/// Caller-provided storage of one position control controller (f32). Declare it
+/// Caller-provided storage of one position controller (f32). Declare it
 /// (static, stack, pool), pass it to `sbw_position_f32_init`, never touch its bytes.
 #[repr(C, align(8))]
 pub struct SbwPositionF32 {
@@ -120,7 +120,7 @@ const _: () = assert!(fits::<PositionControl<f64>>(SBW_POSITION_F64_SIZE));
 #[cfg(feature = "f64")]
 const _: () = assert!(align_of::<SbwPositionF64>() == SBW_STORAGE_ALIGN);
 
-/// Caller-provided storage of one position control controller (f64). Declare it
+/// Caller-provided storage of one position controller (f64). Declare it
 /// (static, stack, pool), pass it to `sbw_position_f64_init`, never touch its bytes.
 #[cfg(feature = "f64")]
 #[repr(C, align(8))]

@@ -8,19 +8,19 @@ use sbw_core::filter::FilterError;
 use sbw_core::params::ParamError;
 use sbw_core::reference::ReferenceError;
 
-/// What a call did. `SBW_STATUS_OK` is 0; every other value is an error and
+/// What a call did (a `uint32_t` in C, whatever the compiler's enum size). `SBW_STATUS_OK` is 0; every other value is an error and
 /// the call changed nothing the caller can see (an `init` that fails leaves
 /// the storage marked uninitialised).
-#[repr(C)]
+#[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SbwStatus {
     /// Success.
     Ok = 0,
     /// A pointer argument is NULL.
     NullPointer = 1,
-    /// The storage is not aligned to the type's `SBW_*_ALIGN`.
+    /// The storage is not aligned to `SBW_STORAGE_ALIGN`.
     Misaligned = 2,
-    /// The storage size passed is below the type's `SBW_*_SIZE`.
+    /// The storage size passed is below the object's size (`SBW_*_SIZE`).
     StorageTooSmall = 3,
     /// The storage was never initialised by the matching `*_init` (or is of
     /// another controller type, or its `*_init` failed).
@@ -59,7 +59,7 @@ pub enum SbwStatus {
 
 /// The parameter an error names: the TOML / Python key of sbw-core
 /// (`sbw_field_name` returns it as a C string).
-#[repr(C)]
+#[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SbwField {
     /// No field (success, or an error about a pointer or the storage).

@@ -54,6 +54,14 @@ pub(crate) const fn fits<C>(size: usize) -> bool {
     size_of::<Slot<C>>() <= size && align_of::<Slot<C>>() <= SBW_STORAGE_ALIGN
 }
 
+/// Aligned to the documented `SBW_STORAGE_ALIGN` (not only to what the
+/// object needs, 4 for the f32 objects): one contract for every block, so
+/// a block that works for one type works for all.
+#[inline(always)]
+fn aligned(p: *const u8) -> bool {
+    p.addr() & (SBW_STORAGE_ALIGN - 1) == 0
+}
+
 /// Build a `C` with `make` and move it into `storage` (`size` bytes).
 ///
 /// # Safety
@@ -69,13 +77,13 @@ pub(crate) unsafe fn init<C, E>(
     if slot.is_null() {
         return Err(Ok(SbwStatus::NullPointer));
     }
-    if !slot.is_aligned() {
+    if !aligned(storage) {
         return Err(Ok(SbwStatus::Misaligned));
     }
     if size < size_of::<Slot<C>>() {
         return Err(Ok(SbwStatus::StorageTooSmall));
     }
-    // SAFETY: non-null, aligned for `Slot<C>` and at least its size (checked
+    // SAFETY: non-null, aligned to 8 (so for `Slot<C>`, `fits`) and at least its size (checked
     // above), owned by the caller; the tag is cleared first so a failing
     // `make` leaves the block uninitialised.
     unsafe { core::ptr::addr_of_mut!((*slot).tag).write(0) };
@@ -101,10 +109,11 @@ pub(crate) unsafe fn get<'a, C>(storage: *mut u8, tag: Tag) -> Result<&'a mut C,
     if slot.is_null() {
         return Err(SbwStatus::NullPointer);
     }
-    if !slot.is_aligned() {
+    if !aligned(storage) {
         return Err(SbwStatus::Misaligned);
     }
-    // SAFETY: non-null and aligned; the caller's contract for the rest.
+    // SAFETY: non-null and aligned to 8, which `fits` checks is enough for
+    // `Slot<C>`; the caller's contract for the rest.
     let slot = unsafe { &mut *slot };
     if slot.tag != tag as u32 {
         return Err(SbwStatus::NotInitialised);

@@ -19,7 +19,7 @@ use crate::storage::{fits, get, get_ref, put, Tag, SBW_STORAGE_ALIGN};
 
 /// The controller kinds, passed as `uint32_t` (an out-of-range value is
 /// `SBW_STATUS_BAD_ENUM`, not undefined behaviour).
-#[repr(C)]
+#[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SbwKind {
     /// Open loop (9), Fig. 3(a).

@@ -21,7 +21,7 @@ pub const SBW_TORQUE_F32_SIZE: usize = 224;
 const _: () = assert!(fits::<TorqueControl<f32>>(SBW_TORQUE_F32_SIZE));
 const _: () = assert!(align_of::<SbwTorqueF32>() == SBW_STORAGE_ALIGN);
 
-/// Caller-provided storage of one torque control controller (f32). Declare it
+/// Caller-provided storage of one torque controller (f32). Declare it
 /// (static, stack, pool), pass it to `sbw_torque_f32_init`, never touch its bytes.
 #[repr(C, align(8))]
 pub struct SbwTorqueF32 {
@@ -120,7 +120,7 @@ const _: () = assert!(fits::<TorqueControl<f64>>(SBW_TORQUE_F64_SIZE));
 #[cfg(feature = "f64")]
 const _: () = assert!(align_of::<SbwTorqueF64>() == SBW_STORAGE_ALIGN);
 
-/// Caller-provided storage of one torque control controller (f64). Declare it
+/// Caller-provided storage of one torque controller (f64). Declare it
 /// (static, stack, pool), pass it to `sbw_torque_f64_init`, never touch its bytes.
 #[cfg(feature = "f64")]
 #[repr(C, align(8))]
