@@ -66,6 +66,14 @@ if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
   "$py" scripts/bench_report.py --firmware-only
 fi
 
+step "C ABI header: cbindgen regenerates crates/sbw-ffi/include/sbw.h unchanged"
+command -v cbindgen >/dev/null || cargo install --locked cbindgen
+cbindgen --quiet --config crates/sbw-ffi/cbindgen.toml --crate sbw-ffi --output target/sbw.h
+diff -u crates/sbw-ffi/include/sbw.h target/sbw.h || { echo "sbw.h is stale: regenerate it (crates/sbw-ffi/cbindgen.toml)" >&2; exit 1; }
+
+step "C firmware on an emulated Cortex-M4F (scripts/firmware_c.sh): checksums == host, instructions per step"
+bash scripts/firmware_c.sh
+
 if [ -f crates/sbw-py/pyproject.toml ]; then
   step "Python bindings: pip install ./crates/sbw-py"
   "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps ./crates/sbw-py

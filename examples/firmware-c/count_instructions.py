@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""Instructions per call of the sbw C ABI's step functions on the Cortex-M4F,
+from qemu's per-instruction execution trace.
+
+qemu-system-arm 7.2 run with `-singlestep -d exec,nochain` logs one
+`Trace ...: 0x... [cs_base/PC/flags/cflags] symbol` line per executed
+instruction (one instruction per translation block, no chaining). A call
+is counted from the line whose PC is the function's entry (from
+`arm-none-eabi-nm`) up to, not including, the first line whose PC is one of
+its return addresses (the instruction after each `bl <function>` in
+`arm-none-eabi-objdump -d`): everything the call executes, callees
+included, its own return instruction included.
+
+The method is checked first on `calib_loop` (main.c), a loop whose
+instructions are read from the disassembly here: `subs`, `bne` per
+iteration and `bx lr`, so n iterations are 2 n + 1 instructions. The
+count must equal that exactly, or this script fails.
+
+Also a static check: no function reachable from a step function through
+`bl`/`b.w` in the disassembly is a Rust panic entry (`core::panicking`,
+`unwrap_failed`): the per-period path cannot panic.
+
+`code [B]` is the size of the step function and everything it can call
+(its path's share of `.text`).
+
+Usage: count_instructions.py ELF TRACE [--json OUT]
+"""
+import json
+import re
+import subprocess
+import sys
+from collections import defaultdict
+
+STEPS = [
+    "sbw_open_loop_f32_step",
+    "sbw_torque_f32_step",
+    "sbw_position_f32_step",
+    "sbw_switchable_f32_step",
+    "sbw_switchable_f32_switch",
+    "sbw_limit_cycle_f32_observe",
+]
+CALIB = "calib_loop"
+CALIB_N = 1000  # main.c: calib_loop(1000u)
+SEGMENT = 500  # main.c: the switchable schedule changes every 500 periods
+SCHEDULE = ["torque", "position", "open_loop", "torque"]
+
+
+def tool(*args):
+    return subprocess.run(args, check=True, capture_output=True, text=True).stdout
+
+
+def symbols(elf):
+    """name -> (address, size) of the functions (Thumb bit cleared)."""
+    out = {}
+    for line in tool("arm-none-eabi-nm", "-S", elf).splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2] in "tTwW":
+            out[parts[3]] = (int(parts[0], 16) & ~1, int(parts[1], 16))
+    return out
+
+
+def disassembly(elf):
+    """name -> [(address, mnemonic, operands)] of every function."""
+    funcs = defaultdict(list)
+    current = None
+    head = re.compile(r"^([0-9a-f]+) <(.+)>:$")
+    for line in tool("arm-none-eabi-objdump", "-d", "--no-show-raw-insn", elf).splitlines():
+        m = head.match(line)
+        if m:
+            current = m.group(2)
+            continue
+        m = re.match(r"^\s+([0-9a-f]+):\s+(\S+)\s*(.*)$", line)
+        if m and current:
+            funcs[current].append((int(m.group(1), 16), m.group(2), m.group(3)))
+    return funcs
+
+
+def return_sites(funcs, name):
+    """Return addresses of the `bl <name>` calls: the next instruction."""
+    rets = set()
+    for body in funcs.values():
+        for i, (addr, mnem, ops) in enumerate(body):
+            if mnem.startswith("bl") and not mnem.startswith("blx") and ops.endswith(f"<{name}>"):
+                rets.add(body[i + 1][0] if i + 1 < len(body) else addr + 4)
+    return rets
+
+
+def callees(funcs, name):
+    """Functions reachable from `name` through direct branches to other
+    functions (`bl`, and `b`/`b.w` tail calls to another symbol)."""
+    seen, todo = set(), [name]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        for _, mnem, ops in funcs.get(f, []):
+            m = re.search(r"<([^+>]+)>$", ops)
+            if m and (mnem.startswith("bl") or mnem.startswith("b")) and m.group(1) != f:
+                todo.append(m.group(1))
+    return seen
+
+
+def main():
+    elf, trace = sys.argv[1], sys.argv[2]
+    json_out = sys.argv[4] if len(sys.argv) > 4 and sys.argv[3] == "--json" else None
+    syms = symbols(elf)
+    funcs = disassembly(elf)
+
+    # The known loop, from its disassembly.
+    # (The assembler pads the naked function with a `nop` after `bx lr`.)
+    body = [m for _, m, _ in funcs[CALIB]]
+    while body and body[-1] == "nop":
+        body.pop()
+    if body not in (["subs", "bne.n", "bx"], ["subs", "bne", "bx"]):
+        sys.exit(f"count: calib_loop is {body}, not subs/bne/bx: fix the expected count")
+    calib_expected = 2 * CALIB_N + 1
+
+    targets = STEPS + [CALIB]
+    entry = {syms[f][0]: f for f in targets}
+    rets = {f: return_sites(funcs, f) for f in targets}
+    for f in targets:
+        if not rets[f]:
+            sys.exit(f"count: no call of {f} found in the disassembly")
+
+    counts = defaultdict(list)
+    inside, n = None, 0
+    pc_re = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
+    with open(trace, "r", errors="replace") as fh:
+        for line in fh:
+            m = pc_re.search(line)
+            if not m:
+                continue
+            pc = int(m.group(1), 16)
+            if inside is not None:
+                if pc in rets[inside]:
+                    counts[inside].append(n)
+                    inside = None
+                else:
+                    n += 1
+                    continue
+            f = entry.get(pc)
+            if f is not None:
+                inside, n = f, 1
+    if inside is not None:
+        sys.exit(f"count: the trace ended inside {inside}")
+
+    calib = counts[CALIB]
+    if calib != [calib_expected]:
+        sys.exit(f"count: calib_loop counted {calib}, the disassembly gives {calib_expected}")
+    print(f"instruction count checked on calib_loop({CALIB_N}): {calib[0]} = 2*{CALIB_N}+1 "
+          "(subs, bne per iteration; bx lr)")
+
+    # No panic on the per-period path: a static call graph is complete
+    # only without indirect calls (`blx rN`, `bx rN` other than `bx lr`),
+    # so a function with one is reported, not passed.
+    panics = {f for f in funcs if "panicking" in f or "unwrap_failed" in f or "panic_" in f}
+    for f in STEPS:
+        reach = callees(funcs, f)
+        bad = reach & panics
+        if bad:
+            sys.exit(f"count: {f} can reach a panic: {sorted(bad)}")
+        indirect = any(m in ("blx", "bx") and o.strip() != "lr"
+                       for g in reach for _, m, o in funcs.get(g, []))
+        if indirect:
+            print(f"{f}: indirect calls, the static panic check does not cover it")
+    print("no step function reaches a panic entry through direct calls (disassembly)")
+
+    result = {}
+    print(f"{'function':32} {'calls':>6} {'mean':>8} {'min':>6} {'max':>6} {'code [B]':>10}")
+    for f in STEPS:
+        c = counts[f]
+        if not c:
+            sys.exit(f"count: {f} was never called")
+        code = sum(syms[g][1] for g in callees(funcs, f) if g in syms)
+        result[f] = {"calls": len(c), "mean": sum(c) / len(c), "min": min(c), "max": max(c),
+                     "code_bytes": code}
+        print(f"{f:32} {len(c):6} {sum(c) / len(c):8.1f} {min(c):6} {max(c):6} {code:10}")
+    sw = counts["sbw_switchable_f32_step"]
+    for i, kind in enumerate(SCHEDULE):
+        seg = sw[i * SEGMENT + 1:(i + 1) * SEGMENT]  # the switch period aside
+        mean = sum(seg) / len(seg)
+        result[f"switchable[{i}]"] = {"active": kind, "mean": mean, "min": min(seg),
+                                      "max": max(seg)}
+        print(f"  switchable, {kind:9} active: mean {mean:7.1f} min {min(seg)} max {max(seg)}")
+    if json_out:
+        with open(json_out, "w") as fh:
+            json.dump(result, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
