@@ -31,7 +31,7 @@
 //!   allocation-free, panic-free and O(1), as sbw-core's. The staticlib is
 //!   built with `panic = "abort"` (`[profile.ffi]`); without `std` its
 //!   panic handler halts the core (none is reachable: the firmware example
-//!   checks that its image links no panic message).
+//!   checks that no step function reaches a panic entry in its image).
 //! - **Design once, step often.** `*_init` validates and designs in `f64`
 //!   (the reference factorisation, the bilinear transforms): call it
 //!   outside the control loop.

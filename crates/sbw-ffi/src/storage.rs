@@ -3,7 +3,7 @@
 //! them — NULL, alignment, size, and a per-type tag that says the block
 //! holds an initialised object of that type.
 //!
-//! A block is a [`Slot`]: the tag, then the sbw-core object. The tag is
+//! A block is a `Slot`: the tag, then the sbw-core object. The tag is
 //! written last by `init` and cleared first when `init` fails, so a zeroed
 //! or half-initialised block is never stepped. Its cost per step is one
 //! load and one compare (with the NULL and alignment checks, about six
