@@ -7,6 +7,7 @@
 # length). Installs what it needs; fails, never skips, when it cannot.
 #
 #   scripts/firmware_c.sh            # from the repository root or anywhere
+#   scripts/firmware_c.sh --docs     # and write docs/cortex-m4f.md
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 root=$(pwd)
@@ -74,4 +75,12 @@ rm -f "$fifo"
 
 echo "==> sizes"
 arm-none-eabi-size -A "$elf" | grep -E '^(\.text|\.data|\.bss|\.vectors) '
+
+# The Cortex-M4F section of docs/performance.md; `--docs` also writes the
+# committed copy, docs/cortex-m4f.md (scripts/bench_report.py includes it).
+python3 examples/firmware-c/report.py "$out" "$out/cortex-m4f.md"
+if [ "${1:-}" = "--docs" ]; then
+  cp "$out/cortex-m4f.md" docs/cortex-m4f.md
+  echo "wrote docs/cortex-m4f.md"
+fi
 echo "firmware_c: passed"

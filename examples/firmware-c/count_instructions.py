@@ -75,14 +75,16 @@ def disassembly(elf):
     return funcs
 
 
-def return_sites(funcs, name):
-    """Return addresses of the `bl <name>` calls: the next instruction."""
-    rets = set()
+def call_sites(funcs, name):
+    """(call addresses, return addresses) of the `bl <name>` calls: a
+    return address is the instruction after the call."""
+    sites, rets = set(), set()
     for body in funcs.values():
         for i, (addr, mnem, ops) in enumerate(body):
             if mnem.startswith("bl") and not mnem.startswith("blx") and ops.endswith(f"<{name}>"):
+                sites.add(addr)
                 rets.add(body[i + 1][0] if i + 1 < len(body) else addr + 4)
-    return rets
+    return sites, rets
 
 
 def callees(funcs, name):
@@ -116,15 +118,31 @@ def main():
         sys.exit(f"count: calib_loop is {body}, not subs/bne/bx: fix the expected count")
     calib_expected = 2 * CALIB_N + 1
 
-    targets = STEPS + [CALIB]
+    # The Rust law each single-law step wraps (not inlined by LTO: its
+    # count, subtracted from the step's, is what the C ABI adds).
+    inner = {}
+    for key, pat in (("open_loop", "open_loop..OpenLoop"), ("torque", "torque..TorqueControl"),
+                     ("position", "position..PositionControl")):
+        hits = [f for f in funcs if pat in f and "Controller" in f and "4step" in f]
+        if len(hits) == 1:
+            inner[key] = hits[0]
+    targets = STEPS + [CALIB] + list(inner.values())
     entry = {syms[f][0]: f for f in targets}
-    rets = {f: return_sites(funcs, f) for f in targets}
-    for f in targets:
+    sites = {f: call_sites(funcs, f) for f in targets}
+    calls = {f: sites[f][0] for f in targets}
+    rets = {f: sites[f][1] for f in targets}
+    for f in STEPS + [CALIB]:
         if not rets[f]:
             sys.exit(f"count: no call of {f} found in the disassembly")
 
+    # A stack of open calls (a law's step runs inside a C-ABI step): every
+    # traced instruction counts for each open call; a call closes on the
+    # first instruction at one of its return addresses. A call opens at
+    # the entry only when the instruction before was one of its `bl`s (a
+    # loop may branch back to the entry, as calib_loop's does).
     counts = defaultdict(list)
-    inside, n = None, 0
+    frames = []  # [name, count]
+    prev = None
     pc_re = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
     with open(trace, "r", errors="replace") as fh:
         for line in fh:
@@ -132,18 +150,19 @@ def main():
             if not m:
                 continue
             pc = int(m.group(1), 16)
-            if inside is not None:
-                if pc in rets[inside]:
-                    counts[inside].append(n)
-                    inside = None
-                else:
-                    n += 1
-                    continue
+            while frames and pc in rets[frames[-1][0]]:
+                name, n = frames.pop()
+                counts[name].append(n)
+                if frames:
+                    counts[(name, frames[-1][0])].append(n)
+            for fr in frames:
+                fr[1] += 1
             f = entry.get(pc)
-            if f is not None:
-                inside, n = f, 1
-    if inside is not None:
-        sys.exit(f"count: the trace ended inside {inside}")
+            if f is not None and prev in calls[f]:
+                frames.append([f, 1])
+            prev = pc
+    if frames:
+        sys.exit(f"count: the trace ended inside {frames[-1][0]}")
 
     calib = counts[CALIB]
     if calib != [calib_expected]:
@@ -176,6 +195,15 @@ def main():
         result[f] = {"calls": len(c), "mean": sum(c) / len(c), "min": min(c), "max": max(c),
                      "code_bytes": code}
         print(f"{f:32} {len(c):6} {sum(c) / len(c):8.1f} {min(c):6} {max(c):6} {code:10}")
+    for key, f in inner.items():
+        outer = f"sbw_{key}_f32_step"
+        c = counts[(f, outer)]
+        if c:
+            abi = result[outer]["mean"] - sum(c) / len(c)
+            result[f"law[{key}]"] = {"calls": len(c), "mean": sum(c) / len(c), "min": min(c),
+                                     "max": max(c), "abi": abi}
+            print(f"  {outer}: {sum(c) / len(c):.1f} inside the Rust law's step, "
+                  f"{abi:.1f} in the C ABI around it")
     sw = counts["sbw_switchable_f32_step"]
     for i, kind in enumerate(SCHEDULE):
         seg = sw[i * SEGMENT + 1:(i + 1) * SEGMENT]  # the switch period aside
