@@ -67,9 +67,7 @@ if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
 fi
 
 step "C ABI header: cbindgen regenerates crates/sbw-ffi/include/sbw.h unchanged"
-command -v cbindgen >/dev/null || cargo install --locked cbindgen
-cbindgen --quiet --config crates/sbw-ffi/cbindgen.toml --crate sbw-ffi --output target/sbw.h
-diff -u crates/sbw-ffi/include/sbw.h target/sbw.h || { echo "sbw.h is stale: regenerate it (crates/sbw-ffi/cbindgen.toml)" >&2; exit 1; }
+bash scripts/check_sbw_h.sh
 
 step "C firmware on an emulated Cortex-M4F (scripts/firmware_c.sh): checksums == host, instructions per step"
 bash scripts/firmware_c.sh
