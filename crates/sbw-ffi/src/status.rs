@@ -316,6 +316,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn errors_c_cannot_easily_provoke_map_to_their_codes() {
+        use sbw_core::poly::FactorError;
+        assert_eq!(
+            from_control(ControlError::Reference(ReferenceError::Factor(
+                FactorError::NoConvergence
+            ))),
+            (SbwStatus::ReferenceNotFactored, SbwField::ReferenceDen)
+        );
+        assert_eq!(
+            from_control(ControlError::Filter(FilterError::Unstable)),
+            (SbwStatus::FilterDesign, SbwField::TorqueFilter)
+        );
+        assert_eq!(
+            from_control(ControlError::Reference(ReferenceError::Filter(
+                FilterError::Degenerate
+            ))),
+            (SbwStatus::FilterDesign, SbwField::Reference)
+        );
+        assert_eq!(
+            from_control(ControlError::Reference(ReferenceError::Param(
+                ParamError::NotHurwitz {
+                    field: "reference.den"
+                }
+            ))),
+            (SbwStatus::NotHurwitz, SbwField::ReferenceDen)
+        );
+    }
+
+    #[test]
     fn the_table_is_in_enum_order_and_the_c_names_match() {
         for (i, (f, k)) in FIELDS.iter().enumerate() {
             assert_eq!(*f as usize, i, "{k}");
