@@ -63,15 +63,19 @@ if ! diff <(grep '^checksum' "$out/host.txt") <(grep '^checksum' "$out/run.txt")
 fi
 echo "checksums: emulator == host for $(grep -c '^checksum' "$out/host.txt") objects"
 
-echo "==> instructions per call (qemu -singlestep -d exec,nochain trace)"
+echo "==> instructions per call (qemu exec traces: per instruction, and per translation block)"
+# Second method first, to a file (~80 MB, read twice, removed after); the
+# per-instruction trace (~650 MB) streams through a fifo.
+tb="$out/trace-tb.log"
+timeout 300 "${qemu[@]}" -d in_asm,exec,nochain -D "$tb" > /dev/null 2>&1 || die "the translation-block trace run failed"
 fifo="$out/trace.fifo"
 rm -f "$fifo"
 mkfifo "$fifo"
-python3 examples/firmware-c/count_instructions.py "$elf" "$fifo" --json "$out/counts.json" &
+python3 examples/firmware-c/count_instructions.py "$elf" "$fifo" --tb "$tb" --json "$out/counts.json" &
 counter=$!
 timeout 300 "${qemu[@]}" -singlestep -d exec,nochain -D "$fifo" > /dev/null 2>&1 || true
-wait "$counter" || { rm -f "$fifo"; die "the instruction count failed (above)"; }
-rm -f "$fifo"
+wait "$counter" || { rm -f "$fifo" "$tb"; die "the instruction count failed (above)"; }
+rm -f "$fifo" "$tb"
 
 echo "==> sizes"
 arm-none-eabi-size -A "$elf" | grep -E '^(\.text|\.data|\.bss|\.vectors) '

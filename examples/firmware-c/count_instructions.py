@@ -23,8 +23,14 @@ Also a static check: no function reachable from a step function through
 `code [B]` is the size of the step function and everything it can call
 (its path's share of `.text`).
 
-Usage: count_instructions.py ELF TRACE [--json OUT]
+Second method (`--tb`): the same run with qemu's ordinary translation
+blocks (`-d in_asm,exec,nochain`): each executed block counts the
+instructions of its `IN:` listing. Every call's count must be identical to
+the per-instruction count, or this script fails.
+
+Usage: count_instructions.py ELF TRACE [--tb TB_TRACE] [--json OUT]
 """
+import argparse
 import json
 import re
 import subprocess
@@ -103,9 +109,54 @@ def callees(funcs, name):
     return seen
 
 
+def count_calls(trace, entry, calls, rets, weight, last, only_exec=False):
+    """Instructions per call from an exec trace: name -> [count per call]
+    (and (name, caller) -> [...] for nested calls). `weight(pc)` is the
+    number of instructions one traced line executes, `last(pc)` the
+    address of its last one."""
+    # A stack of open calls (a law's step runs inside a C-ABI step): every
+    # traced instruction counts for each open call; a call closes on the
+    # first instruction at one of its return addresses. A call opens at
+    # the entry only when the instruction before was one of its `bl`s (a
+    # loop may branch back to the entry, as calib_loop's does).
+    counts = defaultdict(list)
+    frames = []  # [name, count]
+    prev = None
+    pc_re = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
+    with open(trace, "r", errors="replace") as fh:
+        for line in fh:
+            if only_exec and not line.startswith("Trace"):
+                continue
+            m = pc_re.search(line)
+            if not m:
+                continue
+            pc = int(m.group(1), 16)
+            while frames and pc in rets[frames[-1][0]]:
+                name, n = frames.pop()
+                counts[name].append(n)
+                if frames:
+                    counts[(name, frames[-1][0])].append(n)
+            w = weight(pc)
+            for fr in frames:
+                fr[1] += w
+            f = entry.get(pc)
+            if f is not None and prev in calls[f]:
+                frames.append([f, w])
+            prev = last(pc)
+    if frames:
+        sys.exit(f"count: the trace ended inside {frames[-1][0]}")
+
+    return counts
+
+
 def main():
-    elf, trace = sys.argv[1], sys.argv[2]
-    json_out = sys.argv[4] if len(sys.argv) > 4 and sys.argv[3] == "--json" else None
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("elf")
+    ap.add_argument("trace", help="-singlestep -d exec,nochain trace (file or fifo)")
+    ap.add_argument("--tb", dest="tb_trace", help="-d in_asm,exec,nochain trace: second method")
+    ap.add_argument("--json", dest="json_out")
+    args = ap.parse_args()
+    elf, trace, tb_trace, json_out = args.elf, args.trace, args.tb_trace, args.json_out
     syms = symbols(elf)
     funcs = disassembly(elf)
 
@@ -135,34 +186,38 @@ def main():
         if not rets[f]:
             sys.exit(f"count: no call of {f} found in the disassembly")
 
-    # A stack of open calls (a law's step runs inside a C-ABI step): every
-    # traced instruction counts for each open call; a call closes on the
-    # first instruction at one of its return addresses. A call opens at
-    # the entry only when the instruction before was one of its `bl`s (a
-    # loop may branch back to the entry, as calib_loop's does).
-    counts = defaultdict(list)
-    frames = []  # [name, count]
-    prev = None
-    pc_re = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
-    with open(trace, "r", errors="replace") as fh:
-        for line in fh:
-            m = pc_re.search(line)
-            if not m:
-                continue
-            pc = int(m.group(1), 16)
-            while frames and pc in rets[frames[-1][0]]:
-                name, n = frames.pop()
-                counts[name].append(n)
-                if frames:
-                    counts[(name, frames[-1][0])].append(n)
-            for fr in frames:
-                fr[1] += 1
-            f = entry.get(pc)
-            if f is not None and prev in calls[f]:
-                frames.append([f, 1])
-            prev = pc
-    if frames:
-        sys.exit(f"count: the trace ended inside {frames[-1][0]}")
+    counts = count_calls(trace, entry, calls, rets, lambda pc: 1, lambda pc: pc)
+    if tb_trace:
+        # The second method: qemu's ordinary translation blocks (no
+        # -singlestep), `-d in_asm,exec,nochain`: each executed block counts
+        # the instructions its `IN:` listing showed when it was translated.
+        sizes = {}
+        current = None
+        with open(tb_trace, "r", errors="replace") as fh:
+            for line in fh:
+                if line.startswith("IN:"):
+                    current = []
+                elif current is not None and line.startswith("0x"):
+                    current.append(int(line.split(":")[0], 16))
+                elif current is not None and not line.strip():
+                    if current:
+                        # A block translated again must be the same block.
+                        if sizes.get(current[0], (len(current), current[-1])) != (
+                                len(current), current[-1]):
+                            sys.exit(f"count: block {current[0]:#x} translated twice, differently")
+                        sizes[current[0]] = (len(current), current[-1])
+                    current = None
+        # A call's `bl` ends a block, so a block entered by a call follows
+        # one whose last instruction is that `bl`.
+        tb_counts = count_calls(tb_trace, entry, calls, rets, lambda pc: sizes[pc][0],
+                                lambda pc: sizes[pc][1], only_exec=True)
+        for f in STEPS + [CALIB]:
+            if tb_counts[f] != counts[f]:
+                a, b = counts[f], tb_counts[f]
+                sys.exit(f"count: {f}: per-instruction trace and translation-block trace "
+                         f"disagree ({len(a)} vs {len(b)} calls, sums {sum(a)} vs {sum(b)})")
+        print("second method (translation blocks, sizes from qemu's in_asm listing): "
+              "every call's count identical")
 
     calib = counts[CALIB]
     if calib != [calib_expected]:
