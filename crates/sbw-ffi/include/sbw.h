@@ -72,9 +72,11 @@
 #define SBW_TORQUE_F64_SIZE 448
 #endif
 
-// What a call did (a `uint32_t` in C, whatever the compiler's enum size). `SBW_STATUS_OK` is 0; every other value is an error and
-// the call changed nothing the caller can see (an `init` that fails leaves
-// the storage marked uninitialised).
+// What a call did (a `uint32_t` in C, whatever the compiler's enum size).
+// `SBW_STATUS_OK` is 0. Every other value but `SBW_STATUS_FAULT_LATCHED`
+// is an error, and the call changed nothing the caller can see (an `init`
+// that fails leaves the storage marked uninitialised);
+// `SBW_STATUS_FAULT_LATCHED` reports a fault (see the function).
 enum SbwStatus
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t

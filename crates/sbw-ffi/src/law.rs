@@ -57,10 +57,18 @@ pub(crate) unsafe fn step<T: Real, C: Controller<T>>(
     // SAFETY: forwarded caller contract.
     match unsafe { get::<C>(storage, tag) } {
         Ok(c) => {
+            // The output is checked before the step: a call that cannot
+            // deliver its command must not advance the controller either.
             if m_mot.is_null() {
                 return SbwStatus::NullPointer;
             }
-            put(m_mot, c.step(&Measurement::new(theta_mot, m_tb)))
+            if !m_mot.is_aligned() {
+                return SbwStatus::Misaligned;
+            }
+            let u = c.step(&Measurement::new(theta_mot, m_tb));
+            // SAFETY: non-null and aligned (checked above); the caller owns it.
+            unsafe { m_mot.write(u) };
+            SbwStatus::Ok
         }
         Err(s) => s,
     }

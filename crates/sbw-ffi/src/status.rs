@@ -8,9 +8,11 @@ use sbw_core::filter::FilterError;
 use sbw_core::params::ParamError;
 use sbw_core::reference::ReferenceError;
 
-/// What a call did (a `uint32_t` in C, whatever the compiler's enum size). `SBW_STATUS_OK` is 0; every other value is an error and
-/// the call changed nothing the caller can see (an `init` that fails leaves
-/// the storage marked uninitialised).
+/// What a call did (a `uint32_t` in C, whatever the compiler's enum size).
+/// `SBW_STATUS_OK` is 0. Every other value but `SBW_STATUS_FAULT_LATCHED`
+/// is an error, and the call changed nothing the caller can see (an `init`
+/// that fails leaves the storage marked uninitialised);
+/// `SBW_STATUS_FAULT_LATCHED` reports a fault (see the function).
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SbwStatus {

@@ -325,6 +325,23 @@ static void check_error_codes(void) {
                   SBW_STATUS_STORAGE_TOO_SMALL);
     CHECK(field == SBW_FIELD_NONE, "a storage error names no field");
 
+    /* A step that cannot deliver its command (NULL or misaligned output)
+     * does not advance the controller: it stays bit-identical to a twin. */
+    {
+        static SbwTorqueF32 a, b;
+        EXPECT_STATUS(sbw_torque_f32_init(&a, sizeof a, &good, &lim, NULL), SBW_STATUS_OK);
+        EXPECT_STATUS(sbw_torque_f32_init(&b, sizeof b, &good, &lim, NULL), SBW_STATUS_OK);
+        float ua, ub;
+        EXPECT_STATUS(sbw_torque_f32_step(&a, 0.1f, 0.5f, &ua), SBW_STATUS_OK);
+        EXPECT_STATUS(sbw_torque_f32_step(&b, 0.1f, 0.5f, &ub), SBW_STATUS_OK);
+        EXPECT_STATUS(sbw_torque_f32_step(&a, 0.2f, 0.7f, NULL), SBW_STATUS_NULL_POINTER);
+        EXPECT_STATUS(sbw_torque_f32_step(&a, 0.2f, 0.7f, (float *)(void *)(raw.bytes + 1)),
+                      SBW_STATUS_MISALIGNED);
+        EXPECT_STATUS(sbw_torque_f32_step(&a, 0.3f, 0.9f, &ua), SBW_STATUS_OK);
+        EXPECT_STATUS(sbw_torque_f32_step(&b, 0.3f, 0.9f, &ub), SBW_STATUS_OK);
+        CHECK(f32_bits(ua) == f32_bits(ub) && ua != 0.0f, "a refused step advanced the state");
+    }
+
     /* Uninitialised storage, and a block of one type given to another. */
     static SbwPositionF32 zeroed;
     EXPECT_STATUS(sbw_position_f32_step(&zeroed, 0.0f, 0.0f, &u), SBW_STATUS_NOT_INITIALISED);
