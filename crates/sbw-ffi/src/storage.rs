@@ -113,12 +113,17 @@ pub(crate) unsafe fn get<'a, C>(storage: *mut u8, tag: Tag) -> Result<&'a mut C,
         return Err(SbwStatus::Misaligned);
     }
     // SAFETY: non-null and aligned to 8, which `fits` checks is enough for
-    // `Slot<C>`; the caller's contract for the rest.
-    let slot = unsafe { &mut *slot };
-    if slot.tag != tag as u32 {
+    // `Slot<C>`, and the block holds at least a `Slot<C>` (the caller's
+    // contract). The tag is read through the raw pointer, before any
+    // reference exists: an uninitialised block's object bytes may not be a
+    // valid `C` (a `bool`, an enum), so no `&Slot<C>` is made of it.
+    let tag_now = unsafe { core::ptr::addr_of!((*slot).tag).read() };
+    if tag_now != tag as u32 {
         return Err(SbwStatus::NotInitialised);
     }
-    Ok(&mut slot.obj)
+    // SAFETY: the tag says `init` wrote a valid `C` here; the caller's
+    // contract makes this the only reference during the borrow.
+    Ok(unsafe { &mut *core::ptr::addr_of_mut!((*slot).obj) })
 }
 
 /// The object in an initialised block, shared.
