@@ -66,6 +66,12 @@ if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
   "$py" scripts/bench_report.py --firmware-only
 fi
 
+step "C ABI header: cbindgen regenerates crates/sbw-ffi/include/sbw.h unchanged"
+bash scripts/check_sbw_h.sh
+
+step "C firmware on an emulated Cortex-M4F (scripts/firmware_c.sh): checksums == host, instructions per step"
+bash scripts/firmware_c.sh
+
 if [ -f crates/sbw-py/pyproject.toml ]; then
   step "Python bindings: pip install ./crates/sbw-py"
   "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps ./crates/sbw-py
