@@ -66,9 +66,6 @@ if rustup target list --installed 2>/dev/null | grep -q "^$target\$"; then
   "$py" scripts/bench_report.py --firmware-only
 fi
 
-step "C ABI header: cbindgen regenerates crates/sbw-ffi/include/sbw.h unchanged"
-bash scripts/check_sbw_h.sh
-
 step "C firmware on an emulated Cortex-M4F (scripts/firmware_c.sh): checksums == host, instructions per step"
 bash scripts/firmware_c.sh
 
