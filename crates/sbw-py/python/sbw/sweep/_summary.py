@@ -47,14 +47,14 @@ def summarize(df: Any, spec: Spec, pm_deg: float | None = None) -> dict[str, Any
                 "p_pm": float(good.mean()) if n else math.nan,
                 "p_pm_ci": clopper_pearson(int(good.sum()), n) if n else (math.nan, math.nan),
                 "pm_min": float(np.min(pm[st])) if st.any() else math.nan,
-                "pm_p1": float(np.percentile(pm[st], 1)) if st.any() else math.nan,
+                "pm_p1": float(np.percentile(pm[st], 1, method="inverted_cdf")) if st.any() else math.nan,
                 "gm_min": float(np.min(gm[st])) if st.any() else math.nan,
-                "gm_p1": float(np.percentile(gm[st], 1)) if st.any() else math.nan,
+                "gm_p1": float(np.percentile(gm[st], 1, method="inverted_cdf")) if st.any() else math.nan,
             }
             if m.bandwidth and ctrl != "open_loop":
                 bw = np.minimum(df[f"bw.{ctrl}.none.{dom}"].to_numpy(), df[f"bw.{ctrl}.rigid.{dom}"].to_numpy())[ok]
                 row["bw_min"] = float(np.min(bw[st])) if st.any() else math.nan
-                row["bw_p1"] = float(np.percentile(bw[st], 1)) if st.any() else math.nan
+                row["bw_p1"] = float(np.percentile(bw[st], 1, method="inverted_cdf")) if st.any() else math.nan
             out["rows"].append(row)
     if m.contact:
         out["contact"] = []
@@ -66,7 +66,7 @@ def summarize(df: Any, spec: Spec, pm_deg: float | None = None) -> dict[str, Any
                     "controller": ctrl,
                     "p_stable": float(st.mean()) if n else math.nan,
                     "pm_min": float(np.min(pm[st])) if st.any() else math.nan,
-                    "pm_p1": float(np.percentile(pm[st], 1)) if st.any() else math.nan,
+                    "pm_p1": float(np.percentile(pm[st], 1, method="inverted_cdf")) if st.any() else math.nan,
                 }
             )
     return out
