@@ -46,6 +46,15 @@ welch, csd, coherence, h1, identify
     estimate with coherence, the weighted gain/phase fit of ``J_mot``,
     ``b_mot`` for the paper's three tests.
 
+robust_tune
+    Gains whose phase margin and bandwidth hold for a stated fraction of a
+    population (issue 19; needs scipy and pandas), see :mod:`sbw.robust`.
+
+Monte-Carlo sweeps over a population of parameters (issue 19) are in
+:mod:`sbw.sweep` (``import sbw.sweep``; needs scipy, pandas, pyarrow, and
+dask.distributed for a cluster): ``python -m sbw.sweep SPEC.toml --samples N
+--out DIR``.
+
 ``python -m sbw.report --out DIR`` draws the figures (needs matplotlib).
 """
 
@@ -80,6 +89,7 @@ from ._sbw import (
     version,
     welch,
 )
+from .robust import robust_tune
 from ._types import (
     ChirpExcitationDict,
     ExcitationDict,
@@ -126,6 +136,7 @@ __all__ = [
     "plant_state_space",
     "preset",
     "presets",
+    "robust_tune",
     "simulate",
     "sos_filter",
     "sos_reference",

@@ -36,13 +36,18 @@ parameters not named keep the base set's value.
 from __future__ import annotations
 
 import math
-import tomllib
+import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 from .. import _sbw
 
