@@ -235,3 +235,29 @@ def test_killed_worker_loses_no_sample(cluster: Any, reference: Any) -> None:
         pytest.fail(f"worker {victim} still alive")
     assert df["index"].tolist() == list(range(24))
     _frame_equal(df, reference)
+
+
+def test_robust_tune_verification_is_recomputable() -> None:
+    spec = {**SMALL, "metrics": {"domains": ["c"], "controllers": ["torque"]}}
+    r = sbw.robust_tune(spec, "torque", 30.0, 8.0, 0.9, "c", n_train=8, n_verify=16, factors=[0.5, 1.0, 2.0], refine=0, workers=2)
+    assert r["seeds"] == {"train": 7, "verify": 8}
+    assert len(r["candidates"]) == 9
+    # The verification fractions, recomputed from independent sweeps of
+    # each design at the verify seed and the margins columns.
+    for name, gains in (("robust", r["gains"]), ("nominal", r["nominal_gains"])):
+        p = sbw.preset("rig")
+        p["gains"]["torque"]["kp"] = gains["kp"]
+        p["gains"]["torque"]["ki"] = gains["ki"]
+        df = sw.run({**spec, "base": p, "seed": 8}, 16, workers=1)
+        pm = np.min([df[f"{lp}.{arm}.c.pm"] for lp in ("L_in_M", "L_o_M") for arm in ("none", "rigid")], axis=0)
+        bw = np.minimum(df["bw.torque.none.c"], df["bw.torque.rigid.c"])
+        st = np.all([df[f"{lp}.{arm}.c.stable"] for lp in ("L_in_M", "L_o_M") for arm in ("none", "rigid")], axis=0)
+        k = int(np.sum(st & (pm >= 30.0) & (bw >= 8.0)))
+        assert r["verify"][name]["k"] == k
+    assert r["nominal_gains"] == {k: v for k, v in sbw.preset("rig")["gains"]["torque"].items() if k != "filter"}
+    best = r["candidates"]["score"].max()
+    assert r["train"]["score"] == best and r["feasible"] == (best >= 0)
+    with pytest.raises(ValueError, match="verify_seed: must differ"):
+        sbw.robust_tune(spec, "torque", 30.0, 8.0, 0.9, "c", train_seed=3, verify_seed=3)
+    with pytest.raises(ValueError, match="probability"):
+        sbw.robust_tune(spec, "torque", 30.0, 8.0, 1.0, "c")

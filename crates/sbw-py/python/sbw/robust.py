@@ -1,17 +1,19 @@
 """Gains that hold for a population (issue 19): :func:`robust_tune`.
 
-The requirement is the tuner's (``sbw tune``): the inner loop (``L_in_M``
-(20) for torque, ``L_in_theta`` (35) for position) has at least ``pm_deg``
-of phase margin and its closed loop at least ``bandwidth_hz`` of bandwidth
-(SPEC §5 definitions), with and without the arm, and every loop of the
-controller (inner and outer) is stable (closed-loop eigenvalues) -- here
+The requirement: every loop of the controller (inner and outer; with
+``pm_loops="inner"`` only the inner loop, as ``sbw tune`` asks) has at
+least ``pm_deg`` of phase margin, the inner loop's closed loop (``L_in_M``
+(20) for torque, ``L_in_theta`` (35) for position) at least
+``bandwidth_hz`` of bandwidth (SPEC §5 definitions), with and without the
+arm, and every loop is stable (closed-loop eigenvalues) -- here
 not at one parameter set but for a stated fraction ``probability`` of the
 spec's population, in one domain (``"c"``, ``"d0"`` or ``"d1"``).
 
 Method: the two gains the tuner searches (torque ``K_p,M`` and the PI
 corner ``ω_i = K_i,M/K_p,M``; position ``K_p,θ`` and ``K_d,θ``; the others
 and any feedback filter stay at the base set's values) are scanned on a
-log grid of factors around the base gains. Every candidate is evaluated on
+log grid of factors around the base gains (default 7 x 7 over 0.25-4),
+then on ``refine`` finer 5 x 5 grids around the best so far. Every candidate is evaluated on
 the same training sweep (``train_seed``); its score is the smaller relative
 slack of the ``(1 − probability)`` quantiles of PM and bandwidth over the
 training samples (an unstable sample counts as −∞), and the candidate with
@@ -35,11 +37,16 @@ __all__ = ["robust_tune"]
 _INNER = {"torque": "L_in_M", "position": "L_in_theta"}
 
 
-def _holds(df: Any, controller: str, dom: str, pm_deg: float, bw_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per sample: requirement met, inner PM (worst arm, -inf if unstable), bandwidth (worst arm)."""
+def _holds(
+    df: Any, controller: str, dom: str, pm_deg: float, bw_hz: float, pm_loops: str = "all"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per sample: requirement met, PM (worst arm and loop, -inf if unstable), bandwidth (worst arm)."""
     inner = _INNER[controller]
     st = df[f"{controller}.{dom}.stable"].to_numpy().astype(bool) & (df["error"].to_numpy() == "")
-    pm = np.minimum(df[f"{inner}.none.{dom}.pm"].to_numpy(), df[f"{inner}.rigid.{dom}.pm"].to_numpy())
+    if pm_loops == "all":
+        pm = df[f"{controller}.{dom}.pm"].to_numpy()
+    else:
+        pm = np.minimum(df[f"{inner}.none.{dom}.pm"].to_numpy(), df[f"{inner}.rigid.{dom}.pm"].to_numpy())
     bw = np.minimum(df[f"bw.{controller}.none.{dom}"].to_numpy(), df[f"bw.{controller}.rigid.{dom}"].to_numpy())
     pm = np.where(st, pm, -np.inf)
     bw = np.where(st, bw, -np.inf)
@@ -76,11 +83,13 @@ def robust_tune(
     probability: float = 0.99,
     domain: str = "d1",
     *,
+    pm_loops: str = "all",
     n_train: int = 128,
     n_verify: int = 1024,
     train_seed: int | None = None,
     verify_seed: int | None = None,
     factors: Any = None,
+    refine: int = 2,
     workers: int | None = None,
     client: Any = None,
     progress: bool | None = None,
@@ -105,12 +114,14 @@ def robust_tune(
     """
     import dataclasses
 
-    import pandas as pd
+    import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
     from . import sweep as sw
     from .sweep._spec import DOMAINS, Metrics
     from .sweep._summary import clopper_pearson
 
+    if pm_loops not in ("all", "inner"):
+        raise ValueError(f"pm_loops: must be 'all' or 'inner', got {pm_loops!r}")
     if controller not in _INNER:
         raise ValueError(f"controller: must be 'torque' or 'position', got {controller!r}")
     if domain not in DOMAINS:
@@ -119,6 +130,8 @@ def robust_tune(
         raise ValueError(f"probability: must be in (0, 1), got {probability!r}")
     if not (math.isfinite(pm_deg) and 0.0 < pm_deg < 180.0):
         raise ValueError(f"pm_deg: must be in (0, 180), got {pm_deg!r}")
+    if isinstance(refine, bool) or not isinstance(refine, int) or refine < 0:
+        raise ValueError(f"refine: must be an integer >= 0, got {refine!r}")
     if not (math.isfinite(bandwidth_hz) and bandwidth_hz > 0.0):
         raise ValueError(f"bandwidth_hz: must be > 0, got {bandwidth_hz!r}")
     for name, v in (("n_train", n_train), ("n_verify", n_verify)):
@@ -136,24 +149,46 @@ def robust_tune(
     q = 1.0 - probability
     train_spec = sp.with_seed(ts)
     base = dict(sp.base)
-    rows = []
+    rows: list[dict[str, Any]] = []
     best: tuple[float, float, float] | None = None
     kw = dict(workers=workers, client=client, progress=False)
-    for a in f:
-        for b in f:
-            p = _with_gains(base, controller, float(a), float(b))
-            try:
-                _sbw.validate(p)  # type: ignore[arg-type]
-            except ValueError:
-                continue
-            df = sw.run(train_spec.with_base(p, "candidate"), n_train, **kw)  # type: ignore[arg-type]
-            ok, pm, bw = _holds(df, controller, domain, pm_deg, bandwidth_hz)
-            qpm = float(np.quantile(pm, q, method="inverted_cdf"))
-            qbw = float(np.quantile(bw, q, method="inverted_cdf"))
-            score = min((qpm - pm_deg) / pm_deg, (qbw - bandwidth_hz) / bandwidth_hz)
-            rows.append({"a": float(a), "b": float(b), **_gains(p, controller), "p_train": float(ok.mean()), "pm_q": qpm, "bw_q": qbw, "score": score})
-            if best is None or score > best[0]:
-                best = (score, float(a), float(b))
+    seen: set[tuple[float, float]] = set()
+
+    def scan(fa: np.ndarray, fb: np.ndarray, rnd: int) -> None:
+        nonlocal best
+        for a in fa:
+            for b in fb:
+                key = (round(float(a), 12), round(float(b), 12))
+                if key in seen:
+                    continue
+                seen.add(key)
+                p = _with_gains(base, controller, float(a), float(b))
+                try:
+                    _sbw.validate(p)  # type: ignore[arg-type]
+                except ValueError:
+                    continue
+                df = sw.run(train_spec.with_base(p, "candidate"), n_train, **kw)  # type: ignore[arg-type]
+                ok, pm, bw = _holds(df, controller, domain, pm_deg, bandwidth_hz, pm_loops)
+                qpm = float(np.quantile(pm, q, method="inverted_cdf"))
+                qbw = float(np.quantile(bw, q, method="inverted_cdf"))
+                score = min((qpm - pm_deg) / pm_deg, (qbw - bandwidth_hz) / bandwidth_hz)
+                rows.append(
+                    {"round": rnd, "a": float(a), "b": float(b), **_gains(p, controller), "p_train": float(ok.mean()), "pm_q": qpm, "bw_q": qbw, "score": score}
+                )
+                if best is None or score > best[0]:
+                    best = (score, float(a), float(b))
+
+    scan(f, f, 0)
+    # Refinement: a 5 x 5 grid around the best, spanning one coarse step
+    # either side, then half that, ... (``refine`` rounds).
+    step = float(np.exp(np.median(np.diff(np.log(f))))) if len(f) > 1 else 2.0
+    for rnd in range(1, refine + 1):
+        if best is None:
+            break
+        _, a0, b0 = best
+        g = np.geomspace(1.0 / step, step, 5)
+        scan(a0 * g, b0 * g, rnd)
+        step = float(np.sqrt(step))
     if best is None:
         raise ValueError("factors: no candidate is a valid parameter set")
     score, a, b = best
@@ -163,6 +198,7 @@ def robust_tune(
         "controller": controller,
         "domain": domain,
         "pm_deg": pm_deg,
+        "pm_loops": pm_loops,
         "bandwidth_hz": bandwidth_hz,
         "probability": probability,
         "params": tuned,
@@ -180,7 +216,7 @@ def robust_tune(
     out["train"]["p_nominal"] = float(hit["p_train"].iloc[0]) if len(hit) else None
     for name, p in (("robust", tuned), ("nominal", base)):
         df = sw.run(verify_spec.with_base(p, name), n_verify, progress=progress, workers=workers, client=client)
-        ok, pm, bw = _holds(df, controller, domain, pm_deg, bandwidth_hz)
+        ok, pm, bw = _holds(df, controller, domain, pm_deg, bandwidth_hz, pm_loops)
         k = int(ok.sum())
         out["verify"][name] = {
             "n": n_verify,

@@ -130,7 +130,7 @@ def run(
     SpecError
         A bad spec or sample count, naming the field.
     """
-    import pandas as pd
+    import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
     sp = _as_spec(spec)
     if seed is not None:
@@ -161,7 +161,7 @@ def run(
     show = progress if progress is not None else n >= PROGRESS_MIN_SAMPLES
     bar = None
     if show:
-        from tqdm.auto import tqdm
+        from tqdm.auto import tqdm  # type: ignore[import-untyped,unused-ignore]
 
         bar = tqdm(total=n, unit="sample", desc="sbw.sweep", smoothing=0.05)
     parts: dict[int, dict[str, Any]] = {}
@@ -268,8 +268,8 @@ def write_parquet(df: Any, path: str | Path) -> None:
     """Write the table (the spec and run info go into the Parquet metadata as JSON)."""
     import json
 
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    import pyarrow as pa  # type: ignore[import-untyped,unused-ignore]
+    import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
 
     t = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(t.schema.metadata or {})

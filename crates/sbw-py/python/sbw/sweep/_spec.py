@@ -166,7 +166,7 @@ class ParamDist:
         if self.dist == "loguniform":
             a, b = math.log(self.low), math.log(self.high)
             return np.exp(a + u * (b - a))
-        from scipy.stats import truncnorm
+        from scipy.stats import truncnorm  # type: ignore[import-untyped,unused-ignore]
 
         a = (self.low - self.mean) / self.std
         b = (self.high - self.mean) / self.std
@@ -441,7 +441,7 @@ def unit_points(spec: Spec, n: int) -> np.ndarray:
         for i in range(n):
             u[i] = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(i,))).random(d)
         return u
-    from scipy.stats import qmc
+    from scipy.stats import qmc  # type: ignore[import-untyped,unused-ignore]
 
     if spec.sampler == "sobol":
         eng: Any = qmc.Sobol(d, scramble=True, seed=spec.seed)

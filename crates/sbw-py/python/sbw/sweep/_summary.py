@@ -14,7 +14,7 @@ from ._spec import RANGES, Spec
 
 def clopper_pearson(k: int, n: int, conf: float = 0.95) -> tuple[float, float]:
     """Exact two-sided binomial confidence interval of ``k`` successes in ``n``."""
-    from scipy.stats import beta
+    from scipy.stats import beta  # type: ignore[import-untyped,unused-ignore]
 
     a = (1.0 - conf) / 2.0
     lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
@@ -96,8 +96,15 @@ def stability_map(df: Any, spec: Spec, path: Path, xy: tuple[str, str] | None = 
     ctrls = spec.metrics.controllers
     ok = df["error"].to_numpy() == ""
     xv, yv = df[x].to_numpy()[ok], df[y].to_numpy()[ok]
-    xe = np.linspace(xv.min(), xv.max(), bins + 1)
-    ye = np.linspace(yv.min(), yv.max(), bins + 1)
+    dists = {p.name: p.dist for p in spec.params}
+
+    def edges(v: np.ndarray, name: str) -> np.ndarray:
+        if dists.get(name) == "loguniform" and v.min() > 0:
+            return np.geomspace(v.min(), v.max(), bins + 1)
+        return np.linspace(v.min(), v.max(), bins + 1)
+
+    xe = edges(xv, x)
+    ye = edges(yv, y)
     fig, axes = plt.subplots(1, len(ctrls), figsize=(4.2 * len(ctrls), 3.6), squeeze=False)
     for ax, ctrl in zip(axes[0], ctrls):
         st = df[f"{ctrl}.{dom}.stable"].to_numpy()[ok].astype(float)
@@ -106,6 +113,10 @@ def stability_map(df: Any, spec: Spec, path: Path, xy: tuple[str, str] | None = 
         with np.errstate(invalid="ignore", divide="ignore"):
             frac = np.where(cnt > 0, s / np.maximum(cnt, 1), np.nan)
         im = ax.pcolormesh(xe, ye, frac.T, vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="flat")
+        if dists.get(x) == "loguniform":
+            ax.set_xscale("log")
+        if dists.get(y) == "loguniform":
+            ax.set_yscale("log")
         ax.set_xlabel(x)
         ax.set_ylabel(y)
         ax.set_title(f"{ctrl}, {dom}: P(stable) = {st.mean():.3f}")
