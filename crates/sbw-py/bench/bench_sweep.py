@@ -22,7 +22,7 @@ import numpy as np
 
 import sbw.sweep as sw
 
-POP = os.path.join(os.path.dirname(__file__), "..", "..", "..", "examples", "sweep", "population.toml")
+POP = os.environ.get("SBW_SWEEP_SPEC", os.path.join(os.path.dirname(__file__), "..", "..", "..", "examples", "sweep", "population.toml"))
 
 
 def spec(kind: str) -> Any:
