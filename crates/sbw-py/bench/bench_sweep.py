@@ -48,17 +48,25 @@ def load() -> str:
     return "load average %.2f %.2f %.2f" % os.getloadavg()
 
 
+CPU: list[float] = []
+
+
 def timed(sp: Any, n: int, **kw: Any) -> tuple[float, Any]:
+    c = time.process_time()
     t = time.perf_counter()
     df = sw.run(sp, n, progress=False, **kw)
-    return time.perf_counter() - t, df
+    el = time.perf_counter() - t
+    CPU.append(time.process_time() - c)
+    return el, df
 
 
 def rate(kind: str, n: int) -> dict[str, Any]:
     sp = spec(kind)
     timed(sp, 4, workers=1)  # warm-up
     t1, d1 = timed(sp, n, workers=1, chunk_size=max(1, n // 16))
+    c1 = CPU[-1]
     t2, d2 = timed(sp, n, workers=2, chunk_size=max(1, n // 16))
+    c2 = CPU[-1]
     same = d1.drop(columns=[]).equals(d2)
     r = {
         "kind": kind,
@@ -68,6 +76,12 @@ def rate(kind: str, n: int) -> dict[str, Any]:
         "evals_per_s_per_core": n / t1,
         "ms_per_eval": 1e3 * t1 / n,
         "speedup_1_to_2": t1 / t2,
+        # CPU seconds of this process per wall second: ~2 with 2 threads
+        # means the threads ran in parallel (the GIL released) even when
+        # other processes on the machine keep the wall speed-up down.
+        "cpu_per_wall_1thread": c1 / t1,
+        "cpu_per_wall_2threads": c2 / t2,
+        "cpu_ms_per_eval_2threads": 1e3 * c2 / n,
         "tables_identical": bool(same),
         "load": load(),
     }

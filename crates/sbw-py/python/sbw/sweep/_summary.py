@@ -83,9 +83,15 @@ def _default_map(spec: Spec) -> tuple[str, str]:
     raise ValueError("map: a stability map needs two sampled parameters")
 
 
-def stability_map(df: Any, spec: Spec, path: Path, xy: tuple[str, str] | None = None, dom: str | None = None, bins: int = 16) -> Path:
-    """Fraction of stable samples (every loop of the controller, domain ``dom``)
-    in ``bins x bins`` cells of two parameters, one panel per controller."""
+def stability_map(
+    df: Any, spec: Spec, path: Path, xy: tuple[str, str] | None = None, dom: str | None = None, bins: int | None = None
+) -> Path:
+    """Two rows of panels over two parameters, one column per controller:
+    the fraction of stable samples (every loop of the controller in domain
+    ``dom``, default the last of the spec's) and the fraction stable with
+    PM >= the summary's ``pm_deg``, in ``bins x bins`` cells (default about
+    8 samples a cell, 4-24 bins; log-spaced for log-uniform parameters).
+    Empty cells are white."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,31 +102,36 @@ def stability_map(df: Any, spec: Spec, path: Path, xy: tuple[str, str] | None = 
     ctrls = spec.metrics.controllers
     ok = df["error"].to_numpy() == ""
     xv, yv = df[x].to_numpy()[ok], df[y].to_numpy()[ok]
+    nb = bins if bins is not None else int(np.clip(np.sqrt(len(xv) / 8.0), 4, 24))
     dists = {p.name: p.dist for p in spec.params}
 
     def edges(v: np.ndarray, name: str) -> np.ndarray:
         if dists.get(name) == "loguniform" and v.min() > 0:
-            return np.geomspace(v.min(), v.max(), bins + 1)
-        return np.linspace(v.min(), v.max(), bins + 1)
+            return np.geomspace(v.min(), v.max(), nb + 1)
+        return np.linspace(v.min(), v.max(), nb + 1)
 
     xe = edges(xv, x)
     ye = edges(yv, y)
-    fig, axes = plt.subplots(1, len(ctrls), figsize=(4.2 * len(ctrls), 3.6), squeeze=False)
-    for ax, ctrl in zip(axes[0], ctrls):
-        st = df[f"{ctrl}.{dom}.stable"].to_numpy()[ok].astype(float)
-        cnt, _, _ = np.histogram2d(xv, yv, bins=[xe, ye])
-        s, _, _ = np.histogram2d(xv, yv, bins=[xe, ye], weights=st)
-        with np.errstate(invalid="ignore", divide="ignore"):
+    thr = spec.summary_pm_deg
+    fig, axes = plt.subplots(2, len(ctrls), figsize=(4.2 * len(ctrls), 7.0), squeeze=False)
+    cnt, _, _ = np.histogram2d(xv, yv, bins=[xe, ye])
+    for j, ctrl in enumerate(ctrls):
+        st = df[f"{ctrl}.{dom}.stable"].to_numpy()[ok].astype(bool)
+        pm = df[f"{ctrl}.{dom}.pm"].to_numpy()[ok]
+        for i, (w, what) in enumerate(((st, "stable"), (st & (pm >= thr), f"stable, PM >= {thr:g}"))):
+            ax = axes[i][j]
+            s, _, _ = np.histogram2d(xv, yv, bins=[xe, ye], weights=w.astype(float))
             frac = np.where(cnt > 0, s / np.maximum(cnt, 1), np.nan)
-        im = ax.pcolormesh(xe, ye, frac.T, vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="flat")
-        if dists.get(x) == "loguniform":
-            ax.set_xscale("log")
-        if dists.get(y) == "loguniform":
-            ax.set_yscale("log")
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
-        ax.set_title(f"{ctrl}, {dom}: P(stable) = {st.mean():.3f}")
-        fig.colorbar(im, ax=ax, label="fraction stable")
+            im = ax.pcolormesh(xe, ye, frac.T, vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="flat")
+            if dists.get(x) == "loguniform":
+                ax.set_xscale("log")
+            if dists.get(y) == "loguniform":
+                ax.set_yscale("log")
+            ax.set_xlabel(x)
+            ax.set_ylabel(y)
+            ax.set_title(f"{ctrl}, {dom}: P({what}) = {w.mean():.3f}", fontsize=9)
+            fig.colorbar(im, ax=ax, label="fraction")
+    fig.suptitle(f"{len(xv)} samples, {nb} x {nb} cells", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
