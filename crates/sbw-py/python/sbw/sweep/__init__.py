@@ -82,11 +82,17 @@ def _as_spec(spec: Spec | Mapping[str, Any] | str | Path) -> Spec:
     return parse_spec(spec)
 
 
-def _auto_chunk(n: int, workers: int) -> int:
-    # About 8 chunks per worker (load balance), at most 256 samples a chunk:
-    # one full evaluation is >= 10 ms, so a chunk of >= 4 samples is
-    # >= 40 ms against ~1-3 ms of scheduler overhead per task.
-    return max(1, min(256, math.ceil(n / (8 * max(1, workers)))))
+#: Smallest automatic chunk on Dask. Measured (bench_sweep.py dask, loopback
+#: TCP, loaded 2-core machine): ~6 ms of scheduler overhead per task in bulk,
+#: 21 ms for a serial round trip; one evaluation costs 18-65 ms of CPU, so 16
+#: samples (>= 0.3 s) keep the overhead under 2 % (measured 0.3 % at 16).
+DASK_MIN_CHUNK = 16
+
+
+def _auto_chunk(n: int, workers: int, dask: bool = False) -> int:
+    # About 8 chunks per worker (load balance), at most 256 samples a chunk.
+    c = max(1, min(256, math.ceil(n / (8 * max(1, workers)))))
+    return max(c, min(n, DASK_MIN_CHUNK)) if dask else c
 
 
 def run(
@@ -114,7 +120,8 @@ def run(
     workers
         Threads of the local executor (default ``os.cpu_count()``).
     chunk_size
-        Samples per task (default: about 8 tasks per worker, at most 256).
+        Samples per task (default: about 8 tasks per worker, at most 256;
+        on Dask at least :data:`DASK_MIN_CHUNK`).
     client, scheduler
         A ``dask.distributed.Client``, or a scheduler address
         (``"tcp://host:8786"``): run the chunks on that cluster. A chunk lost
@@ -156,7 +163,7 @@ def run(
         nw = workers if workers is not None else (os.cpu_count() or 1)
         if isinstance(nw, bool) or not isinstance(nw, int) or nw < 1:
             raise SpecError(f"workers: must be an integer >= 1, got {nw!r}")
-    cs = chunk_size if chunk_size is not None else _auto_chunk(n, nw)
+    cs = chunk_size if chunk_size is not None else _auto_chunk(n, nw, dask)
     bounds = chunk_bounds(n, cs)
     show = progress if progress is not None else n >= PROGRESS_MIN_SAMPLES
     bar = None
