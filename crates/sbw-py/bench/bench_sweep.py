@@ -2,6 +2,7 @@
 
     python crates/sbw-py/bench/bench_sweep.py rate      [N]      # evals/s/core, 1 -> 2 threads
     python crates/sbw-py/bench/bench_sweep.py sim       [N]      # with a 10 s simulation per controller
+    python crates/sbw-py/bench/bench_sweep.py gil       [CALLS]  # 2 threads inside Rust at once?
     python crates/sbw-py/bench/bench_sweep.py dask      [N]      # per-task overhead, scheduler over loopback TCP
     python crates/sbw-py/bench/bench_sweep.py large N [full|d1] OUT   # one large sweep, wall time
 
@@ -89,6 +90,50 @@ def rate(kind: str, n: int) -> dict[str, Any]:
     return r
 
 
+def gil(calls: int = 200) -> dict[str, Any]:
+    """Direct check that the bindings release the GIL, independent of the
+    machine's load: two threads call ``sbw.margins`` in a loop and record
+    each call's (start, end). With the GIL held through the Rust analysis
+    no two calls could overlap in time; the overlapped time is measured."""
+    import threading
+
+    import sbw
+
+    p = sbw.preset("rig")
+    iv: list[list[tuple[float, float]]] = [[], []]
+    bar = threading.Barrier(2)
+
+    def work(k: int) -> None:
+        bar.wait()
+        for _ in range(calls):
+            t0 = time.perf_counter()
+            sbw.margins(p, "L_o_theta", "rigid", "discrete", 1)
+            iv[k].append((t0, time.perf_counter()))
+
+    th = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+    t = time.perf_counter()
+    for x in th:
+        x.start()
+    for x in th:
+        x.join()
+    wall = time.perf_counter() - t
+    # Overlap of the two interval sets (each sorted, disjoint within a thread).
+    a, b = iv
+    i = j = 0
+    ov = 0.0
+    while i < len(a) and j < len(b):
+        lo, hi = max(a[i][0], b[j][0]), min(a[i][1], b[j][1])
+        ov += max(0.0, hi - lo)
+        if a[i][1] < b[j][1]:
+            i += 1
+        else:
+            j += 1
+    busy = sum(e - s for s, e in a)
+    r = {"calls_per_thread": calls, "wall_s": wall, "thread0_in_call_s": busy, "overlap_s": ov, "overlap_fraction_of_wall": ov / wall, "load": load()}
+    print(json.dumps(r), flush=True)
+    return r
+
+
 def _noop(x: int) -> int:
     return x
 
@@ -164,6 +209,8 @@ if __name__ == "__main__":
         rate("d1", 4 * n)
     elif mode == "sim":
         rate("sim", int(sys.argv[2]) if len(sys.argv) > 2 else 32)
+    elif mode == "gil":
+        gil(int(sys.argv[2]) if len(sys.argv) > 2 else 200)
     elif mode == "dask":
         dask_overhead(int(sys.argv[2]) if len(sys.argv) > 2 else 256)
     elif mode == "large":
