@@ -90,9 +90,11 @@ DASK_MIN_CHUNK = 16
 
 
 def _auto_chunk(n: int, workers: int, dask: bool = False) -> int:
-    # About 8 chunks per worker (load balance), at most 256 samples a chunk.
-    c = max(1, min(256, math.ceil(n / (8 * max(1, workers)))))
-    return max(c, min(n, DASK_MIN_CHUNK)) if dask else c
+    # About 8 chunks per worker (load balance); at most 256 samples a chunk
+    # on Dask, 16 on threads (no per-task cost worth saving there, and the
+    # progress bar moves once a chunk).
+    c = max(1, math.ceil(n / (8 * max(1, workers))))
+    return max(min(c, 256), min(n, DASK_MIN_CHUNK)) if dask else min(c, 16)
 
 
 def run(
@@ -120,8 +122,8 @@ def run(
     workers
         Threads of the local executor (default ``os.cpu_count()``).
     chunk_size
-        Samples per task (default: about 8 tasks per worker, at most 256;
-        on Dask at least :data:`DASK_MIN_CHUNK`).
+        Samples per task (default: about 8 tasks per worker; at most 16 on
+        threads; on Dask 16-256, at least :data:`DASK_MIN_CHUNK`).
     client, scheduler
         A ``dask.distributed.Client``, or a scheduler address
         (``"tcp://host:8786"``): run the chunks on that cluster. A chunk lost
