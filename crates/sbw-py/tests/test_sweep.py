@@ -142,6 +142,7 @@ def test_mc_distributions_against_scipy() -> None:
         ({"samples": 0}, r"samples: must be in \[1,"),
         ({"sampler": "halton"}, r"sampler: must be one of"),
         ({"metrics": {"domains": ["d2"]}}, r"metrics\.domains: 'd2'"),
+        ({"metrics": {"controllers": []}}, r"metrics: nothing to evaluate"),
     ],
 )
 def test_bad_spec_names_the_field(patch: dict[str, Any], field: str) -> None:
@@ -261,3 +262,32 @@ def test_robust_tune_verification_is_recomputable() -> None:
         sbw.robust_tune(spec, "torque", 30.0, 8.0, 0.9, "c", train_seed=3, verify_seed=3)
     with pytest.raises(ValueError, match="probability"):
         sbw.robust_tune(spec, "torque", 30.0, 8.0, 1.0, "c")
+
+
+def test_simulated_metrics_against_a_direct_run_and_scipy() -> None:
+    signal_ = pytest.importorskip("scipy.signal")
+    spec = {
+        **SMALL,
+        "sampler": "mc",
+        "metrics": {"domains": [], "controllers": [], "bandwidth": False, "contact": False},
+        "simulate": {"controllers": ["torque"], "duration": 1.0, "delay_samples": 1, "excitation": "multisine"},
+    }
+    df = sw.run(spec, 3, workers=2, chunk_size=1)
+    i = 2
+    p = sw.point_params(sw.parse_spec(spec), {k: float(df[k].iloc[i]) for k in sw.RANGES})
+    seed = sw.sample_seed(7, i)
+    assert seed == int(np.random.SeedSequence(7, spawn_key=(2,)).generate_state(1, np.uint64)[0])
+    tr = sbw.simulate(p, "torque", "impedance", "multisine", 1.0, seed, delay_samples=1)
+    u = tr["command.m_mot"]
+    assert df["sim.torque.peak"].iloc[i] == np.max(np.abs(u))
+    e = tr["controller.error"]
+    assert df["sim.torque.track_rms"].iloc[i] == pytest.approx(np.sqrt(np.mean(e**2)), rel=1e-12)
+    assert bool(df["sim.torque.fault"].iloc[i]) == bool(np.any(tr["controller.fault"] > 0.5))
+    # >40 Hz RMS of the last 80 % against scipy's power spectrum (boxcar,
+    # mean removed): the sum of the bins above 40 Hz is the mean square there.
+    x = u[len(u) // 5 :]
+    f, pxx = signal_.periodogram(x, fs=1000.0, window="boxcar", detrend="constant", scaling="spectrum")
+    assert df["sim.torque.hf_rms"].iloc[i] == pytest.approx(np.sqrt(np.sum(pxx[f > 40.0])), rel=1e-9)
+    assert df["sim.torque.hf_rms"].iloc[i] > 0.0
+    # The three samples have different seeds, hence different runs.
+    assert df["sim.torque.peak"].nunique() == 3

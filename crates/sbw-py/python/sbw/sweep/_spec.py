@@ -326,6 +326,8 @@ def parse_spec(raw: Mapping[str, Any] | Spec) -> Spec:
     metrics = _parse_metrics(raw.get("metrics", {}))
     sim = raw.get("simulate")
     simulate = None if sim is None or sim is False else _parse_simulate(sim)
+    if (not metrics.controllers or (not metrics.domains and not metrics.contact)) and simulate is None:
+        raise SpecError("metrics: nothing to evaluate (no domain or controller, no contact loop, no [simulate])")
     smap: tuple[str, str] | None = None
     pm_deg = 30.0
     sraw = raw.get("summary", {})
@@ -364,8 +366,6 @@ def _parse_metrics(m: Any) -> Metrics:
     for x in ctrls:
         if x not in CONTROLLER_LOOPS:
             raise SpecError(f"metrics.controllers: {x!r} is not one of {', '.join(CONTROLLER_LOOPS)}")
-    if not doms and not ctrls:
-        raise SpecError("metrics.domains: empty (nothing to evaluate)")
     grid = tuple(_num("metrics.c_arm_grid", x) for x in m.get("c_arm_grid", ()))
     for x in grid:
         _in_range("metrics.c_arm_grid", "c_arm", x)
