@@ -190,9 +190,10 @@ def run(
             from distributed import as_completed
 
             token = uuid.uuid4().hex[:12]
-            spec_f = client.scatter(sp, broadcast=True)
+            # The spec (~2 kB) travels with every task rather than scattered
+            # once: a scattered copy can be lost with the workers holding it.
             futs = [
-                client.submit(eval_chunk, spec_f, a, values[a:b], key=f"sbw-sweep-{token}-{a}", pure=False)
+                client.submit(eval_chunk, sp, a, values[a:b], key=f"sbw-sweep-{token}-{a}", pure=False)
                 for a, b in bounds
             ]
             for fut in as_completed(futs):
