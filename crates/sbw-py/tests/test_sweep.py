@@ -12,14 +12,16 @@ import time
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import pytest
+import scipy.stats as stats
+from scipy.stats import qmc
 
 import sbw
 import sbw.sweep as sw
 
-pd = pytest.importorskip("pandas")
-stats = pytest.importorskip("scipy.stats")
-qmc = pytest.importorskip("scipy.stats.qmc")
+# pandas, scipy: in scripts/requirements-test.txt; imported plainly, so a
+# missing one fails the run rather than skipping these tests.
 
 # A cheap metric set (torque control at one sample of delay, bandwidth,
 # contact): ~10-20 ms a sample.
@@ -199,7 +201,7 @@ def test_summary_numbers(reference: Any) -> None:
 
 @pytest.fixture(scope="module")
 def cluster() -> Any:
-    distributed = pytest.importorskip("distributed")
+    import distributed
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
     ) as c, distributed.Client(c) as client:
@@ -265,7 +267,7 @@ def test_robust_tune_verification_is_recomputable() -> None:
 
 
 def test_simulated_metrics_against_a_direct_run_and_scipy() -> None:
-    signal_ = pytest.importorskip("scipy.signal")
+    import scipy.signal as signal_
     spec = {
         **SMALL,
         "sampler": "mc",
