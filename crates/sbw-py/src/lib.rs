@@ -563,20 +563,21 @@ fn simulate_py<'py>(
             limit_cycle,
         },
     )?;
-    let trace = match setup.precision {
+    let table = match setup.precision {
         sosfilt::Precision::F64 => {
             let sim = setup.build::<f64>()?;
-            simulate::run(py, sim, setup.periods)?
+            simulate::run_rows(py, sim, setup.periods)?
         }
         sosfilt::Precision::F32 => {
             let sim = setup.build::<f32>()?;
-            simulate::run(py, sim, setup.periods)?
+            simulate::run_rows(py, sim, setup.periods)?
         }
     };
+    // The arrays are the table's rows (views of one array, no copy).
     let out = PyDict::new(py);
-    out.set_item("t", trace.t.into_pyarray(py))?;
-    for (name, column) in Trace::names().into_iter().zip(trace.columns) {
-        out.set_item(name, column.into_pyarray(py))?;
+    let names = core::iter::once("t".to_owned()).chain(Trace::names());
+    for (i, name) in names.enumerate() {
+        out.set_item(name, table.as_any().get_item(i)?)?;
     }
     Ok(out)
 }

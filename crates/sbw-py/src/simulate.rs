@@ -12,8 +12,30 @@
 //! [`Setup::build`] makes the [`ClosedLoop`] (an error of the controller or
 //! the simulator becomes a `ValueError` with its message), and [`run`] steps
 //! it with the GIL released, in chunks so Ctrl-C is honoured.
+//!
+//! ## Speed
+//!
+//! [`run_rows`] is what `sbw.simulate` runs. Two things make it faster than
+//! [`run`], neither changing a value (tests: `record_rows_is_record` in
+//! `sbw_analysis::sim::run`, `tracking_off_changes_no_signal_of_a_run_without_a_switch`
+//! in `sbw_core::control`, and `test_simulate.py`'s golden checks):
+//!
+//! - **No tracking.** A run here cannot switch controllers (a [`Scenario`]
+//!   has no switch), so the inactive controllers' filters, which only a
+//!   switch would read, are not stepped ([`Haptic::set_tracking`]). Users
+//!   who switch do so from Rust (`ClosedLoop::switch_to`), where tracking
+//!   stays on by default.
+//! - **One table, written in place.** The result is one NumPy array of
+//!   `ROWS × periods` (`t` and the 17 signals), filled while the GIL is
+//!   released; the dict's arrays are its rows (views, no copy). NumPy asks
+//!   the kernel for huge pages for an array of 4 MB or more
+//!   (`madvise(MADV_HUGEPAGE)`), which removes most of the page faults that
+//!   17 separately grown `Vec`s took on first touch (8 MB for 60 000
+//!   periods).
+//!
+//! [`Haptic::set_tracking`]: sbw_core::control::Haptic::set_tracking
 
-use numpy::{PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyString};
@@ -22,7 +44,7 @@ use sbw_analysis::sim::scenario::{
     check_motor_config, check_quantum, default_amplitude, ControllerChoice, ExcitationKind,
     ExcitationSpec, Field, ScenarioError,
 };
-use sbw_analysis::sim::{ClosedLoop, Options, Scenario, SimError, Trace};
+use sbw_analysis::sim::{record_rows, ClosedLoop, Options, Scenario, SimError, Trace, ROWS};
 use sbw_core::control::Limits;
 use sbw_core::excitation::Excitation;
 use sbw_core::params::Params;
@@ -474,6 +496,35 @@ pub fn run<T: Real + Send>(
         py.check_signals()?;
     }
     Ok(trace)
+}
+
+/// Run `periods` periods as [`run`] does, into one `ROWS × periods` NumPy
+/// table (row 0 `t`, then the [`Trace::names`] columns), with the
+/// inactive controllers not tracked (module docs: the same values).
+pub fn run_rows<'py, T: Real + Send>(
+    py: Python<'py>,
+    mut sim: ClosedLoop<T>,
+    periods: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if let Some(h) = sim.haptic_mut() {
+        h.set_tracking(false);
+    }
+    let table = PyArray2::<f64>::zeros(py, [ROWS, periods], false);
+    {
+        let mut rw = table.readwrite();
+        // A fresh C-contiguous array: always a slice.
+        let rows = rw
+            .as_slice_mut()
+            .map_err(|e| PyValueError::new_err(format!("simulate: {e}")))?;
+        let mut done = 0;
+        while done < periods {
+            let n = CHUNK.min(periods - done);
+            py.detach(|| record_rows(&mut sim, rows, periods, done, n));
+            done += n;
+            py.check_signals()?;
+        }
+    }
+    Ok(table)
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ pub mod run;
 pub mod scenario;
 
 pub use metrics::{metrics, BandDeviation, Metrics};
-pub use run::{run, Trace};
+pub use run::{record_rows, run, Trace, ROWS};
 pub use sbw_core::sim::{
     closed_loop, world, ClosedLoop, Law, Options, PlantState, Sample, SimError, WheelInput, World,
     CHANNELS, N_SIGNALS,

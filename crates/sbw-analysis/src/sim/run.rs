@@ -109,6 +109,52 @@ impl Trace {
     }
 }
 
+/// Rows of [`record_rows`]: `t`, then the [`CHANNELS`] signals.
+pub const ROWS: usize = 1 + N_SIGNALS;
+
+/// Step `sim` for `n` periods into columns `start..start + n` of `rows`, a
+/// row-major `ROWS × width` table: row 0 the period start times, row
+/// `1 + i` signal `i` of [`CHANNELS`] — the values of [`Trace::record`]
+/// (a test checks it bit for bit), written into a caller's buffer (e.g. a
+/// NumPy array: `sbw.simulate` hands its rows out without a copy).
+///
+/// The periods are staged as rows of a block on the stack, as in
+/// [`Trace::record`], and each row of the table written a block at a time.
+///
+/// # Panics
+///
+/// If `rows` is not `ROWS × width` or `start + n > width` (a caller's
+/// error, checked once before the first period).
+pub fn record_rows<T: Real>(
+    sim: &mut ClosedLoop<T>,
+    rows: &mut [f64],
+    width: usize,
+    start: usize,
+    n: usize,
+) {
+    assert_eq!(rows.len(), ROWS * width, "rows must be ROWS x width");
+    assert!(start <= width && n <= width - start, "periods beyond width");
+    let mut t = [0.0; BLOCK];
+    let mut block = [[0.0; N_SIGNALS]; BLOCK];
+    let mut k = 0;
+    while k < n {
+        let m = BLOCK.min(n - k);
+        for (tj, row) in t.iter_mut().zip(block.iter_mut()).take(m) {
+            let s = sim.step();
+            *tj = s.t;
+            *row = s.values();
+        }
+        let at = start + k;
+        rows[at..at + m].copy_from_slice(&t[..m]);
+        for (c, out) in rows[width..].chunks_exact_mut(width).enumerate() {
+            for (o, r) in out[at..at + m].iter_mut().zip(&block[..m]) {
+                *o = r[c];
+            }
+        }
+        k += m;
+    }
+}
+
 /// Run `periods` periods, calling `progress(done, total)` every 1000
 /// periods and `each(k, &mut loop)` before each period (to switch
 /// controllers, inject events); returns the trace.
@@ -141,6 +187,40 @@ mod tests {
     use sbw_core::excitation::Excitation;
     use sbw_core::params::Params;
     use sbw_core::plant::Config;
+
+    /// `record_rows` in uneven chunks against `Trace::record`, bit for bit.
+    #[test]
+    fn record_rows_is_record() {
+        let p = Params::start();
+        let h = Haptic::<f64>::try_new(&p, &Limits::default(), Kind::Position).unwrap();
+        let ex = Excitation::Noise {
+            rms: 0.05,
+            cutoff_hz: 10.0,
+        };
+        let mut o = Options::default();
+        o.sensors.torque_noise = 0.01;
+        let sim0 = ClosedLoop::new(&p, Config::Impedance, Law::Haptic(h), ex, 3, o).unwrap();
+        let n = 3 * BLOCK + 17 + 2000;
+        let mut a = sim0;
+        let mut want = Trace::with_capacity(n);
+        want.record(&mut a, n, |_, _| {});
+        let mut b = sim0;
+        let mut rows = std::vec![f64::NAN; ROWS * n];
+        let mut done = 0;
+        for m in [1, BLOCK - 1, 1000, n - 1000 - BLOCK] {
+            record_rows(&mut b, &mut rows, n, done, m);
+            done += m;
+        }
+        assert_eq!(done, n);
+        let bits = |c: &[f64]| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert!(bits(&rows[..n]) == bits(&want.t));
+        for (c, col) in want.columns.iter().enumerate() {
+            assert!(
+                bits(&rows[(c + 1) * n..(c + 2) * n]) == bits(col),
+                "column {c}"
+            );
+        }
+    }
 
     /// `record` (and `run` on it) against one `push` per step, with an
     /// event in `each`, over a length that is not a multiple of the block.

@@ -62,6 +62,12 @@ impl<T: Real> OpenLoop<T> {
             stage,
         })
     }
+
+    /// Mark the filters as not tracked (see `Tracking::untrack`).
+    #[inline]
+    pub(crate) fn untrack(&mut self) {
+        self.filters.untrack();
+    }
 }
 
 impl<T: Real> Controller<T> for OpenLoop<T> {

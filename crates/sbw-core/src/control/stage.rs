@@ -191,6 +191,14 @@ impl<T: Real> Pi<T> {
 /// inputs as its `extra` (0 for torque control).
 macro_rules! pi_controller {
     ($name:ident) => {
+        impl<T: $crate::Real> $name<T> {
+            /// Mark the filters as not tracked (see `Tracking::untrack`).
+            #[inline]
+            pub(crate) fn untrack(&mut self) {
+                self.filters.untrack();
+            }
+        }
+
         impl<T: $crate::Real> $crate::control::Controller<T> for $name<T> {
             #[inline]
             fn step(&mut self, m: &$crate::control::Measurement<T>) -> T {

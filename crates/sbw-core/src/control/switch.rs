@@ -41,6 +41,15 @@
 //! costs two more controllers' filters per period (still O(1), a few dozen
 //! multiply-adds).
 //!
+//! **Tracking off.** A run that never switches gains nothing from it:
+//! [`Haptic::set_tracking`]`(false)` steps the active controller alone.
+//! The active controller's commands and signals are bit for bit the same —
+//! the inactive controllers' filters feed nothing else (a test checks it) —
+//! and a switch still works: the incoming controller, not tracked, settles
+//! its filters on the switch's sample (with the inertia kick measured
+//! above). Tracking is on by default; `sbw.simulate`, which has no way to
+//! switch, turns it off.
+//!
 //! A switch while a fault is latched is refused — the fault ramp carries on
 //! and only `reset()` clears it. Call [`Haptic::switch_to`] with the
 //! measurement of the current period, then [`Controller::step`] with the
@@ -181,6 +190,8 @@ pub struct Haptic<T: Real> {
     torque: TorqueControl<T>,
     position: PositionControl<T>,
     active: Kind,
+    /// The inactive controllers are tracked ([`Haptic::set_tracking`]).
+    tracking: bool,
 }
 
 impl<T: Real> Haptic<T> {
@@ -192,7 +203,22 @@ impl<T: Real> Haptic<T> {
             torque: TorqueControl::try_new(p, l)?,
             position: PositionControl::try_new(p, l)?,
             active: initial,
+            tracking: true,
         })
+    }
+
+    /// Track the inactive controllers in every [`Controller::step`] (`true`,
+    /// the default) or not (module docs: for a run that never switches,
+    /// the same commands for less work). With tracking off, a switch settles
+    /// the incoming controller's filters on the switch's sample.
+    pub fn set_tracking(&mut self, on: bool) {
+        self.tracking = on;
+    }
+
+    /// Whether the inactive controllers are tracked.
+    #[must_use]
+    pub fn tracking(&self) -> bool {
+        self.tracking
     }
 
     /// The active controller.
@@ -216,6 +242,14 @@ impl<T: Real> Haptic<T> {
         }
         let m_mot = self.signals().command;
         self.active = kind;
+        if !self.tracking {
+            // Tracked before tracking was turned off, its states are stale.
+            match kind {
+                Kind::OpenLoop => self.open_loop.untrack(),
+                Kind::Torque => self.torque.untrack(),
+                Kind::Position => self.position.untrack(),
+            }
+        }
         let c = self.active_mut();
         c.prepare_switch(m, m_mot);
         match c.signals().fault {
@@ -252,27 +286,35 @@ impl<T: Real> Haptic<T> {
 }
 
 impl<T: Real> Controller<T> for Haptic<T> {
-    /// Step the active controller and track the two inactive ones.
+    /// Step the active controller and track the two inactive ones (unless
+    /// tracking is off, [`Haptic::set_tracking`]).
     #[inline]
     fn step(&mut self, m: &Measurement<T>) -> T {
         // A `match` per call, so each arm is statically dispatched and inlined.
+        let track = self.tracking;
         match self.active {
             Kind::OpenLoop => {
                 let u = self.open_loop.step(m);
-                self.torque.track(m);
-                self.position.track(m);
+                if track {
+                    self.torque.track(m);
+                    self.position.track(m);
+                }
                 u
             }
             Kind::Torque => {
                 let u = self.torque.step(m);
-                self.open_loop.track(m);
-                self.position.track(m);
+                if track {
+                    self.open_loop.track(m);
+                    self.position.track(m);
+                }
                 u
             }
             Kind::Position => {
                 let u = self.position.step(m);
-                self.open_loop.track(m);
-                self.torque.track(m);
+                if track {
+                    self.open_loop.track(m);
+                    self.torque.track(m);
+                }
                 u
             }
         }

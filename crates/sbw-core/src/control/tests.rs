@@ -553,3 +553,92 @@ fn bumpless_switch_in_steady_steering() {
         assert!(worst_near <= q + 1e-6, "{worst_near}");
     }
 }
+
+/// The periods of a run with the inactive controllers tracked or not
+/// ([`Haptic::set_tracking`]), as the bits of every logged signal.
+fn run_bits<T: Real>(kind: Kind, track: bool, switch: Option<(usize, Kind)>) -> Vec<u64> {
+    let p = stable_params();
+    let l = Limits {
+        quantum: Some(Limits::SENSO_QUANTUM),
+        ..Limits::default()
+    };
+    let h = Haptic::<T>::try_new(&p, &l, kind).unwrap();
+    let mut o = Options::default();
+    o.sensors.torque_noise = 0.01;
+    o.sensors.angle_noise = 1e-4;
+    let ex = Excitation::Noise {
+        rms: 0.1,
+        cutoff_hz: 5.0,
+    };
+    let mut cl = ClosedLoop::new(&p, Config::Impedance, Law::Haptic(h), ex, 7, o).unwrap();
+    let mut bits = Vec::new();
+    for k in 0..6000 {
+        // Tracked for the first second in both runs, then as asked: a
+        // switch after that must not use the filters tracked then.
+        if k == 1000 {
+            haptic(&mut cl).set_tracking(track);
+        }
+        if let Some((at, to)) = switch {
+            if k == at {
+                assert!(cl.switch_to(to));
+            }
+        }
+        bits.extend(cl.step().values().iter().map(|v| v.to_bits()));
+    }
+    bits
+}
+
+/// Tracking off leaves every logged signal of a run without a switch bit
+/// for bit as it was (rig sensors with noise, quantised command, the
+/// limit-cycle monitor on), in f64 and f32.
+#[test]
+fn tracking_off_changes_no_signal_of_a_run_without_a_switch() {
+    for kind in Kind::ALL {
+        assert!(run_bits::<f64>(kind, true, None) == run_bits::<f64>(kind, false, None));
+        assert!(run_bits::<f32>(kind, true, None) == run_bits::<f32>(kind, false, None));
+    }
+}
+
+/// With tracking off a switch settles the incoming controller on the
+/// switch's sample: the same run as one never tracked at all (the filters
+/// tracked before tracking was turned off are not used), and different from
+/// the tracked switch.
+#[test]
+fn a_switch_with_tracking_off_settles_the_incoming_controller() {
+    for from in Kind::ALL {
+        for to in Kind::ALL {
+            if from == to {
+                continue;
+            }
+            let sw = Some((4000, to));
+            let off = run_bits::<f64>(from, false, sw);
+            let mut never = {
+                // Never tracked: tracking off from the first period.
+                let p = stable_params();
+                let l = Limits {
+                    quantum: Some(Limits::SENSO_QUANTUM),
+                    ..Limits::default()
+                };
+                let mut h = Haptic::<f64>::try_new(&p, &l, from).unwrap();
+                h.set_tracking(false);
+                let mut o = Options::default();
+                o.sensors.torque_noise = 0.01;
+                o.sensors.angle_noise = 1e-4;
+                let ex = Excitation::Noise {
+                    rms: 0.1,
+                    cutoff_hz: 5.0,
+                };
+                ClosedLoop::new(&p, Config::Impedance, Law::Haptic(h), ex, 7, o).unwrap()
+            };
+            let mut never_bits = Vec::new();
+            for k in 0..6000 {
+                if k == 4000 {
+                    assert!(never.switch_to(to));
+                }
+                never_bits.extend(never.step().values().iter().map(|v| v.to_bits()));
+            }
+            assert!(off == never_bits, "{from} → {to}");
+            assert!(off != run_bits::<f64>(from, true, sw), "{from} → {to}");
+        }
+    }
+}

@@ -102,6 +102,16 @@ impl<T: Real, F: Filters<T>> Tracking<T, F> {
         self.tracked = true;
     }
 
+    /// Mark the filters as not tracked: a controller that stops being
+    /// tracked while inactive ([`Haptic::set_tracking`]) settles on the
+    /// sample of its next switch instead of keeping stale states.
+    ///
+    /// [`Haptic::set_tracking`]: super::Haptic::set_tracking
+    #[inline]
+    pub(crate) fn untrack(&mut self) {
+        self.tracked = false;
+    }
+
     /// A switch into this controller with the handed-over command `m_mot`:
     /// `None` when the fault ramp takes over ([`Stage::hand_over`]; the
     /// filters are left alone). Otherwise untracked filters are settled on
