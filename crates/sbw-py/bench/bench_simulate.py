@@ -1,4 +1,4 @@
-"""Time ``sbw.simulate`` of the linear closed loop against scipy and python-control.
+"""Time ``sbw.simulate`` of the linear closed loop against scipy, python-control and numba.
 
 The system is the one ``tests/test_simulate.py`` verifies: the start preset,
 arm impedance, 60 s at T_s = 1 ms (60 000 periods), ``oversampling=1``,
@@ -11,12 +11,28 @@ ideal sensors, no limits, no delay, for each haptic controller. Timed:
 * ``scipy.signal.dlsim`` of the hand-assembled closed loop (matrices built
   beforehand, not timed) with the same input sequence;
 * ``control.forced_response`` of the ``control.interconnect`` closed loop
-  (built beforehand).
+  (built beforehand);
+* a hand-written numba loop (:func:`numba_dlsim`, ``@numba.njit``) of the
+  same closed loop as ``dlsim`` — ``x[k+1] = A x[k] + B w[k]``,
+  ``y[k] = C x[k] + D w[k]`` with the dense matrices and the same input —
+  what a user who wants speed would write instead. It is compiled and
+  checked against ``dlsim`` (relative error <= 1e-9 on every output)
+  before anything is timed, so its compile time is excluded. Like ``dlsim``
+  it is handed the input sequence, whereas ``sbw.simulate`` generates it
+  (the driver's noise) inside its timed run.
 
-Each is the median of ``--repeat`` runs (default 7) after one warm-up; the
-ratios are reference time / sbw time (the references' time does not depend
-on the input values, so one reference timing serves both excitations). Not
-a test: run it by hand,
+The runs are timed alternately — one run of each in turn, ``--repeat``
+rounds (default 7) after one warm-up round — so a disturbance of the shared
+machine hits all of them alike; the times quoted are the medians, the
+fastest are kept too. The ratios are reference time / sbw time (the
+references' time does not depend on the input values, so one reference
+timing serves both excitations): ``numba / sbw >= 1`` is sbw at least at
+parity with the numba loop. The targets of issue 18 (>= 100x ``dlsim`` and
+``forced_response``, >= 1x numba) are printed as met or not met.
+
+numba is a dependency of this bench only (``pip install numba``; the
+bench does not run in CI, so it is not in ``scripts/requirements-test.txt``).
+Not a test: run it by hand,
 
     python crates/sbw-py/bench/bench_simulate.py
     python crates/sbw-py/bench/bench_simulate.py --json target/criterion/sbw/python_bench.json
@@ -37,6 +53,7 @@ import time
 from typing import Any, Callable
 
 import control as ct
+import numba
 import numpy as np
 import scipy
 from scipy import signal
@@ -48,25 +65,53 @@ import linear_loop as ll  # noqa: E402
 import sbw  # noqa: E402
 
 
-BEST: dict[int, float] = {}
+@numba.njit(cache=False)
+def numba_dlsim(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``y[k] = C x[k] + D w[k]``, ``x[k+1] = A x[k] + B w[k]`` from
+    ``x[0] = 0``: ``scipy.signal.dlsim``'s recursion, hand-written."""
+    n, m, p, steps = a.shape[0], b.shape[1], c.shape[0], w.shape[0]
+    x = np.zeros(n)
+    xn = np.zeros(n)
+    y = np.empty((steps, p))
+    for k in range(steps):
+        for i in range(p):
+            s = 0.0
+            for j in range(n):
+                s += c[i, j] * x[j]
+            for j in range(m):
+                s += d[i, j] * w[k, j]
+            y[k, i] = s
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += a[i, j] * x[j]
+            for j in range(m):
+                s += b[i, j] * w[k, j]
+            xn[i] = s
+        x, xn = xn, x
+    return y
 
 
-def median_time(fn: Callable[[], Any], repeat: int) -> float:
-    """Median wall time of ``repeat`` runs; the fastest run is kept in
-    ``BEST[id(fn)]`` (on a shared machine the minimum is the least
-    disturbed estimate, the median the one quoted)."""
-    fn()  # warm-up
-    times = []
+def alternate(fns: dict[str, Callable[[], Any]], repeat: int) -> tuple[dict[str, float], dict[str, float]]:
+    """Median and fastest wall time of each of ``fns`` over ``repeat``
+    rounds after one warm-up round, one run of each per round (on a shared
+    machine the fastest is the least disturbed estimate, the median the one
+    quoted)."""
+    for fn in fns.values():
+        fn()  # warm-up
+    times: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    BEST[id(fn)] = min(times)
-    return statistics.median(times)
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}, {k: min(v) for k, v in times.items()}
 
 
 def rel_err(got: np.ndarray, want: np.ndarray) -> float:
-    return float(np.linalg.norm(got - want) / np.linalg.norm(want))
+    scale = np.linalg.norm(want)
+    # An output that is identically zero (e.g. an unused integrator) is compared absolutely.
+    return float(np.linalg.norm(got - want) / (scale if scale > 0 else 1.0))
 
 
 def main() -> None:
@@ -80,15 +125,15 @@ def main() -> None:
     n = round(args.duration / p["ts"])
     versions = (
         f"sbw {sbw.__version__}, numpy {np.__version__}, scipy {scipy.__version__}, "
-        f"python-control {ct.__version__}, Python {platform.python_version()} "
+        f"python-control {ct.__version__}, numba {numba.__version__}, Python {platform.python_version()} "
         f"on {platform.machine()}"
     )
     print(versions)
     rows = []
-    print(f"{args.duration:g} s at T_s = {p['ts'] * 1e3:g} ms ({n} periods), median of {args.repeat}\n")
+    print(f"{args.duration:g} s at T_s = {p['ts'] * 1e3:g} ms ({n} periods), median of {args.repeat} alternated rounds\n")
     header = (
-        f"{'controller':<10} {'sbw noise':>10} {'multisine':>10} {'dlsim':>9} {'forced_r':>9}"
-        f" {'dlsim/sbw':>10} {'fr/sbw':>8}  max rel err dlsim / forced_response"
+        f"{'controller':<10} {'sbw noise':>10} {'multisine':>10} {'dlsim':>9} {'forced_r':>9} {'numba':>8}"
+        f" {'dlsim/sbw':>10} {'fr/sbw':>8} {'numba/sbw':>10}  max rel err dlsim / forced_response / numba-dlsim"
     )
     print(header)
     print("-" * len(header))
@@ -101,26 +146,31 @@ def main() -> None:
         w = np.column_stack([r["excitation.value"], r["excitation.rate"]])
         dl = ll.dlsim_closed_loop(p, controller)
         cl = ll.control_closed_loop(p, controller)
+        a, b, c, d = (np.ascontiguousarray(z, dtype=np.float64) for z in dl[:4])
+        wc = np.ascontiguousarray(w)
+        # Compiled here, and checked against dlsim, before anything is timed.
+        y_dl = signal.dlsim(dl, w)[1]
+        y_nb = numba_dlsim(a, b, c, d, wc)
+        e_nb = max(rel_err(y_nb[:, i], y_dl[:, i]) for i in range(y_dl.shape[1]))
+        assert e_nb <= 1e-9, f"numba loop against dlsim: {e_nb:.1e}"
         fns: dict[str, Callable[[], Any]] = {
             "sbw": lambda: run("noise"),
             "multi": lambda: run("multisine"),
             "dlsim": lambda: signal.dlsim(dl, w),
             "fr": lambda: ct.forced_response(cl, r["t"], w.T),
+            "numba": lambda: numba_dlsim(a, b, c, d, wc),
         }
-        t_sbw = median_time(fns["sbw"], args.repeat)
-        t_multi = median_time(fns["multi"], args.repeat)
-        t_dlsim = median_time(fns["dlsim"], args.repeat)
-        t_fr = median_time(fns["fr"], args.repeat)
-        best = {k: BEST[id(f)] for k, f in fns.items()}
+        med, best = alternate(fns, args.repeat)
+        t_sbw, t_multi, t_dlsim, t_fr, t_nb = (med[k] for k in ("sbw", "multi", "dlsim", "fr", "numba"))
         # Agreement on the plant outputs and the command (the tests' 1e-9).
-        y_dl = signal.dlsim(dl, w)[1]
         y_fr = np.asarray(ct.forced_response(cl, r["t"], w.T).outputs)
         keys = ll.OUTPUTS[:7]
         e_dl = max(rel_err(r[k], y_dl[:, i]) for i, k in enumerate(keys))
         e_fr = max(rel_err(r[k], y_fr[i]) for i, k in enumerate(keys))
         print(
             f"{controller:<10} {t_sbw * 1e3:8.2f}ms {t_multi * 1e3:8.2f}ms {t_dlsim * 1e3:7.1f}ms"
-            f" {t_fr * 1e3:7.1f}ms {t_dlsim / t_sbw:9.1f}x {t_fr / t_sbw:7.1f}x  {e_dl:.1e} / {e_fr:.1e}"
+            f" {t_fr * 1e3:7.1f}ms {t_nb * 1e3:6.2f}ms {t_dlsim / t_sbw:9.1f}x {t_fr / t_sbw:7.1f}x"
+            f" {t_nb / t_sbw:9.2f}x  {e_dl:.1e} / {e_fr:.1e} / {e_nb:.1e}"
         )
         rows.append(
             dict(
@@ -129,19 +179,34 @@ def main() -> None:
                 t_sbw_multisine=t_multi,
                 t_dlsim=t_dlsim,
                 t_forced_response=t_fr,
+                t_numba=t_nb,
                 err_dlsim=e_dl,
                 err_forced_response=e_fr,
+                err_numba_dlsim=e_nb,
                 best_sbw=best["sbw"],
                 best_sbw_multisine=best["multi"],
                 best_dlsim=best["dlsim"],
                 best_forced_response=best["fr"],
+                best_numba=best["numba"],
             )
         )
+    print("\nTargets (issue 18), on the medians (on the fastest runs):")
+    for name, key, target in [
+        ("dlsim / sbw >= 100", "dlsim", 100.0),
+        ("forced_response / sbw >= 100", "forced_response", 100.0),
+        ("numba / sbw >= 1", "numba", 1.0),
+    ]:
+        for row in rows:
+            ratio = row[f"t_{key}"] / row["t_sbw"]
+            fastest = row[f"best_{key}"] / row["best_sbw"]
+            verdict = "met" if ratio >= target else "NOT met"
+            print(f"  {name:<30} {row['controller']:<9} {ratio:8.2f}x ({fastest:.2f}x)  {verdict}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         system = (
             f"start preset, arm impedance, {args.duration:g} s at T_s = {p['ts'] * 1e3:g} ms ({n} periods), "
-            "oversampling 1, ideal sensors, no limits, no delay; the same input sequence for all three"
+            "oversampling 1, ideal sensors, no limits, no delay; the same input sequence for dlsim, "
+            "forced_response and the numba loop (sbw.simulate generates it in its run)"
         )
         out = dict(
             system=system,
