@@ -189,7 +189,15 @@ pub struct VirtualDriver {
     noise_a: Matrix2<f64>,
     noise_b: Vector2<f64>,
     noise: Vector2<f64>,
+    // Noise input: the generator's normal draws made `NORMAL_BATCH` at a
+    // time, in stream order (independent draws overlap in the CPU, one per
+    // period does not); `normals[next_normal..]` are still to be used.
+    normals: [f64; NORMAL_BATCH],
+    next_normal: usize,
 }
+
+/// Normal draws made at a time for the noise excitation (a power of two).
+const NORMAL_BATCH: usize = 32;
 
 impl VirtualDriver {
     /// A driver for `excitation` sampled every `dt` seconds, with random
@@ -265,6 +273,8 @@ impl VirtualDriver {
             noise_a,
             noise_b,
             noise: Vector2::zeros(),
+            normals: [0.0; NORMAL_BATCH],
+            next_normal: NORMAL_BATCH,
         })
     }
 
@@ -313,7 +323,7 @@ impl VirtualDriver {
             Excitation::Multisine { tones, .. } => self.on_grid_or_direct(t, tones),
             Excitation::Noise { .. } => {
                 let y = (self.noise[0], self.noise[1]);
-                let n = self.rng.normal();
+                let n = self.next_normal();
                 self.noise = self.noise_a * self.noise + self.noise_b * n;
                 y
             }
@@ -343,6 +353,23 @@ impl VirtualDriver {
                 }
             }
         }
+    }
+
+    /// The next normal draw of the noise input: the same stream as one
+    /// `rng.normal()` per call, drawn [`NORMAL_BATCH`] at a time.
+    #[inline]
+    fn next_normal(&mut self) -> f64 {
+        if self.next_normal >= NORMAL_BATCH {
+            for v in &mut self.normals {
+                *v = self.rng.normal();
+            }
+            self.next_normal = 0;
+        }
+        // In range by the refill above; the mask keeps the index check (and
+        // its panic path) out of the step.
+        let n = self.normals[self.next_normal & (NORMAL_BATCH - 1)];
+        self.next_normal += 1;
+        n
     }
 
     /// A sum of `tones` phasors at `t`: by the recursion on the driver's
@@ -608,6 +635,28 @@ mod tests {
         }
         // 10 Hz, 0.1 rad: peak rate 6.3 rad/s; central difference error ~ (ω dt)²
         assert!(worst < 1e-5, "{worst}");
+    }
+
+    /// The batched normal draws are the stream of one `rng.normal()` per
+    /// sample, through the same filter: bit for bit, across batch edges.
+    #[test]
+    fn noise_batches_draw_the_same_stream() {
+        let ex = Excitation::Noise {
+            rms: 0.05,
+            cutoff_hz: 10.0,
+        };
+        let mut d = VirtualDriver::new(ex, 11, 1e-4).unwrap();
+        let (mut rng, a, b) = (d.rng, d.noise_a, d.noise_b);
+        let mut x: Vector2<f64> = Vector2::zeros();
+        for k in 0..(5 * NORMAL_BATCH + 7) {
+            let (v, r) = d.sample(k as f64 * 1e-4);
+            assert_eq!(
+                (v.to_bits(), r.to_bits()),
+                (x[0].to_bits(), x[1].to_bits()),
+                "{k}"
+            );
+            x = a * x + b * rng.normal();
+        }
     }
 
     #[test]
