@@ -205,13 +205,21 @@ def targets(est: dict[str, Est], ratios: dict[str, tuple[str, float]], py: dict[
         add(f"`{k}` ≤ 1.2 × fastest comparison (`{best}`)", f"{r:.2f} ×", r <= 1.2)
     judged("simulation/60s", "simulation/60s/torque/f64/step", "60 s simulation ≤ 15 ms", 15e6)
     if py:
+        # Issue 18: >= 100 x dlsim and forced_response, at least parity with the numba loop.
         for r in py["rows"]:
             for ref in ("dlsim", "forced_response"):
                 ratio = r[f"t_{ref}"] / r["t_sbw"]
                 add(
-                    f"Python: `sbw.simulate` ({r['controller']}, {py['excitation']}) ≥ 50 × `{ref}`",
+                    f"Python: `sbw.simulate` ({r['controller']}, {py['excitation']}) ≥ 100 × `{ref}`",
                     f"{ratio:.1f} ×",
-                    ratio >= 50.0,
+                    ratio >= 100.0,
+                )
+            if "t_numba" in r:
+                ratio = r["t_numba"] / r["t_sbw"]
+                add(
+                    f"Python: `sbw.simulate` ({r['controller']}, {py['excitation']}) ≥ 1 × the numba loop (parity)",
+                    f"{ratio:.2f} ×",
+                    ratio >= 1.0,
                 )
     return rows
 
@@ -302,18 +310,41 @@ def breakdown(est: dict[str, Est]) -> list[str]:
 
 def python_section(py: dict[str, Any]) -> list[str]:
     out = [
-        "\n## Python: `sbw.simulate` against scipy and python-control\n",
+        "\n## Python: `sbw.simulate` against scipy, python-control and numba\n",
         f"`crates/sbw-py/bench/bench_simulate.py`: {py['system']}. "
         f"Median of {py['repeat']} runs after a warm-up; versions: {py['versions']}.\n",
-        "| controller | excitation | sbw.simulate | dlsim | forced_response | dlsim / sbw | forced_response / sbw | max rel. error vs dlsim / forced_response |",
-        "|---|---|---:|---:|---:|---:|---:|---|",
     ]
-    for r in py["rows"]:
-        out.append(
-            f"| {r['controller']} | {py['excitation']} | {r['t_sbw'] * 1e3:.2f} ms | {r['t_dlsim'] * 1e3:.1f} ms | "
-            f"{r['t_forced_response'] * 1e3:.1f} ms | {r['t_dlsim'] / r['t_sbw']:.1f} × | "
-            f"{r['t_forced_response'] / r['t_sbw']:.1f} × | {r['err_dlsim']:.1e} / {r['err_forced_response']:.1e} |"
-        )
+    if all("t_numba" in r for r in py["rows"]):
+        # Targets (issue 18): >= 100 x dlsim and forced_response, >= 1 x the numba loop.
+        def mark(ratio: float, target: float) -> str:
+            return f"{ratio:.2f} ×" + ("" if ratio >= target else " (not met)")
+
+        out += [
+            "The numba loop is the same closed loop as `dlsim`, hand-written and `@numba.njit`-compiled "
+            "(checked against `dlsim` before timing, compile time excluded); the runs are timed alternately. "
+            "Targets: `dlsim / sbw` and `forced_response / sbw` >= 100, `numba / sbw` >= 1 (parity).\n",
+            "| controller | excitation | sbw.simulate | dlsim | forced_response | numba loop | dlsim / sbw | forced_response / sbw | numba / sbw | max rel. error vs dlsim / forced_response; numba vs dlsim |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        ]
+        for r in py["rows"]:
+            out.append(
+                f"| {r['controller']} | {py['excitation']} | {r['t_sbw'] * 1e3:.2f} ms | {r['t_dlsim'] * 1e3:.1f} ms | "
+                f"{r['t_forced_response'] * 1e3:.1f} ms | {r['t_numba'] * 1e3:.2f} ms | "
+                f"{mark(r['t_dlsim'] / r['t_sbw'], 100)} | {mark(r['t_forced_response'] / r['t_sbw'], 100)} | "
+                f"{mark(r['t_numba'] / r['t_sbw'], 1)} | "
+                f"{r['err_dlsim']:.1e} / {r['err_forced_response']:.1e}; {r['err_numba_dlsim']:.1e} |"
+            )
+    else:
+        out += [
+            "| controller | excitation | sbw.simulate | dlsim | forced_response | dlsim / sbw | forced_response / sbw | max rel. error vs dlsim / forced_response |",
+            "|---|---|---:|---:|---:|---:|---:|---|",
+        ]
+        for r in py["rows"]:
+            out.append(
+                f"| {r['controller']} | {py['excitation']} | {r['t_sbw'] * 1e3:.2f} ms | {r['t_dlsim'] * 1e3:.1f} ms | "
+                f"{r['t_forced_response'] * 1e3:.1f} ms | {r['t_dlsim'] / r['t_sbw']:.1f} × | "
+                f"{r['t_forced_response'] / r['t_sbw']:.1f} × | {r['err_dlsim']:.1e} / {r['err_forced_response']:.1e} |"
+            )
     if any("t_sbw_multisine" in r for r in py["rows"]):
         out.append("\n`sbw.simulate` with the 40-tone multisine instead of noise (same loop):\n")
         out.append("| controller | multisine run |")
@@ -322,14 +353,22 @@ def python_section(py: dict[str, Any]) -> list[str]:
             if "t_sbw_multisine" in r:
                 out.append(f"| {r['controller']} | {r['t_sbw_multisine'] * 1e3:.2f} ms |")
     if all("best_sbw" in r for r in py["rows"]):
+        nb = all("best_numba" in r for r in py["rows"])
         out.append("\nFastest of the runs (the least disturbed on a shared machine), next to the medians above:\n")
-        out.append("| controller | sbw.simulate | dlsim | forced_response | dlsim / sbw | forced_response / sbw |")
-        out.append("|---|---:|---:|---:|---:|---:|")
+        out.append(
+            "| controller | sbw.simulate | dlsim | forced_response |"
+            + (" numba loop |" if nb else "")
+            + " dlsim / sbw | forced_response / sbw |"
+            + (" numba / sbw |" if nb else "")
+        )
+        out.append("|---|---:|---:|---:|---:|---:|" + ("---:|---:|" if nb else ""))
         for r in py["rows"]:
             out.append(
                 f"| {r['controller']} | {r['best_sbw'] * 1e3:.2f} ms | {r['best_dlsim'] * 1e3:.1f} ms | "
-                f"{r['best_forced_response'] * 1e3:.1f} ms | {r['best_dlsim'] / r['best_sbw']:.1f} × | "
-                f"{r['best_forced_response'] / r['best_sbw']:.1f} × |"
+                f"{r['best_forced_response'] * 1e3:.1f} ms |"
+                + (f" {r['best_numba'] * 1e3:.2f} ms |" if nb else "")
+                + f" {r['best_dlsim'] / r['best_sbw']:.1f} × | {r['best_forced_response'] / r['best_sbw']:.1f} × |"
+                + (f" {r['best_numba'] / r['best_sbw']:.2f} × |" if nb else "")
             )
     return out
 
