@@ -387,7 +387,8 @@ def simulate(
     trace
         dict of float64 1-D arrays, one value per period: ``"t"``, the period
         start times [s], and the logged signals as ``"topic.field"``, the
-        MCAP log's channels (see Notes).
+        MCAP log's channels (see Notes). The arrays are the rows of one
+        C-contiguous 2-D array (views, written in place without a copy).
 
     Raises
     ------
