@@ -509,7 +509,14 @@ pub fn run_rows<'py, T: Real + Send>(
     if let Some(h) = sim.haptic_mut() {
         h.set_tracking(false);
     }
-    let table = PyArray2::<f64>::zeros(py, [ROWS, periods], false);
+    // `numpy.empty`, not `zeros`: every element is written below (all rows
+    // of every period), so the memset of a reused heap block is saved
+    // (~0.5 ms of a 60 s run); on an error the array is dropped unseen.
+    let table = py
+        .import("numpy")?
+        .getattr("empty")?
+        .call1(((ROWS, periods),))?
+        .cast_into::<PyArray2<f64>>()?;
     {
         let mut rw = table.readwrite();
         // A fresh C-contiguous array: always a slice.
