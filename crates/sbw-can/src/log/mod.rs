@@ -7,8 +7,12 @@
 //! | this module | [`Channel`], [`Log`]: a signal log, MCAP or CSV by extension |
 //! | [`mcap`], [`csv`] | the two writers behind [`Log`] |
 //! | [`ring`] | the preallocated SPSC ring buffer between the loop and the logging thread |
-//! | [`thread`] | the logging thread: raw frames and signals into MCAP and candump, periodic flushes |
+//! | [`thread`] | the logging thread: raw frames and signals into MCAP and a bus log, periodic flushes |
+//! | [`canlog`] | a bus log by extension: candump `.log`, Vector `.asc`, Vector `.blf` |
 //! | [`candump`] | `candump -L` text logs: writer and line-numbered parser |
+//! | [`asc`] | Vector ASC text logs: writer and line-numbered parser |
+//! | [`blf`] | Vector BLF binary logs: writer and offset-naming parser |
+//! | [`calendar`] | UTC dates of Unix times for the ASC and BLF headers |
 //! | [`read`] | reading MCAP and CSV logs back into signals |
 //! | [`guard`] | the record-length guard of the MCAP reader |
 //! | [`recover`] | completing an MCAP log that was cut off |
@@ -43,7 +47,11 @@ macro_rules! create_with_default_options {
     };
 }
 
+pub mod asc;
+pub mod blf;
+pub mod calendar;
 pub mod candump;
+pub mod canlog;
 pub mod csv;
 pub mod guard;
 pub mod mcap;

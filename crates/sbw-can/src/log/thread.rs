@@ -1,7 +1,8 @@
 //! Logging off the loop thread: the loop pushes fixed-size [`Record`]s
 //! into a preallocated [`ring`]; a logger thread drains them
-//! into an MCAP (or CSV) [`Log`] and, optionally, a
-//! `candump -L` file.
+//! into an MCAP (or CSV) [`Log`] and, optionally, a bus log of the
+//! frames: `candump -L`, Vector ASC or Vector BLF by its extension
+//! ([`canlog`](crate::log::canlog)).
 //!
 //! The loop's side, [`LogSender`], never blocks and never allocates: a
 //! full ring drops the record and counts it, and a signal with the wrong
@@ -33,8 +34,9 @@
 //! | each declared signal channel | its own fields |
 //!
 //! Frames are numbers like everything else in [`log`](crate::log), so
-//! Foxglove plots a byte or an id directly; the candump file keeps the
-//! same frames in the text form can-utils reads.
+//! Foxglove plots a byte or an id directly; the bus log keeps the same
+//! frames in the form can-utils (`.log`) or Vector's tools (`.asc`,
+//! `.blf`) read.
 //!
 //! ```no_run
 //! use std::time::Duration;
@@ -53,15 +55,14 @@
 //! ```
 
 use core::fmt;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
-use crate::log::candump::{CandumpWriter, Direction};
+use crate::log::candump::Direction;
+use crate::log::canlog::{CanLogError, CanLogWriter};
 use crate::log::ring::{self, Consumer, Producer};
 use crate::log::{Channel, Log, LogError, LogOptions};
 use crate::CanFrame;
@@ -111,7 +112,9 @@ pub struct LoggerConfig {
     pub signals: Vec<Channel>,
     /// MCAP (`.mcap`) or CSV (`.csv`) log of frames and signals.
     pub log: Option<PathBuf>,
-    /// `candump -L` file of the frames, and its interface name.
+    /// Bus log of the frames (`.log` candump, `.asc`, `.blf`), and its
+    /// interface name (candump's label; ASC and BLF take the Vector
+    /// channel from its trailing number, `can0` → 1).
     pub candump: Option<(PathBuf, String)>,
     /// Metadata for the MCAP `sbw` record.
     pub metadata: Vec<(String, String)>,
@@ -176,11 +179,19 @@ impl LoggerConfig {
         self
     }
 
-    /// Also write the frames as a `candump -L` file labelled `iface`.
+    /// Also write the frames as a bus log labelled `iface`, in the format
+    /// of the extension: `.log` (candump), `.asc` or `.blf` (Vector).
     #[must_use]
-    pub fn candump(mut self, path: impl AsRef<Path>, iface: &str) -> Self {
+    pub fn canlog(mut self, path: impl AsRef<Path>, iface: &str) -> Self {
         self.candump = Some((path.as_ref().to_path_buf(), iface.to_string()));
         self
+    }
+
+    /// [`canlog`](Self::canlog), under its older name (a `.log` path is a
+    /// candump file).
+    #[must_use]
+    pub fn candump(self, path: impl AsRef<Path>, iface: &str) -> Self {
+        self.canlog(path, iface)
     }
 
     /// The ring capacity.
@@ -214,13 +225,10 @@ pub enum LoggerError {
     TooWide(&'static str),
     /// The MCAP / CSV log failed.
     Log(LogError),
-    /// The candump file failed.
-    Candump {
-        /// The file.
-        path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
-    },
+    /// The bus log failed.
+    CanLog(CanLogError),
+    /// The logger thread could not be started.
+    Spawn(std::io::Error),
     /// The logger thread panicked.
     Panicked,
 }
@@ -233,9 +241,8 @@ impl fmt::Display for LoggerError {
                 "log channel {topic}: more than {MAX_SIGNAL_VALUES} fields (or more than 255 channels)"
             ),
             LoggerError::Log(e) => write!(f, "{e}"),
-            LoggerError::Candump { path, source } => {
-                write!(f, "{}: cannot write candump log: {source}", path.display())
-            }
+            LoggerError::CanLog(e) => write!(f, "bus log: {e}"),
+            LoggerError::Spawn(e) => write!(f, "cannot start the logger thread: {e}"),
             LoggerError::Panicked => f.write_str("the logger thread panicked"),
         }
     }
@@ -245,7 +252,8 @@ impl std::error::Error for LoggerError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             LoggerError::Log(e) => Some(e),
-            LoggerError::Candump { source, .. } => Some(source),
+            LoggerError::CanLog(e) => Some(e),
+            LoggerError::Spawn(e) => Some(e),
             _ => None,
         }
     }
@@ -385,8 +393,7 @@ pub struct Logger {
 
 struct Sink {
     log: Option<Log>,
-    candump: Option<(PathBuf, CandumpWriter<BufWriter<File>>)>,
-    origin: Duration,
+    canlog: Option<CanLogWriter>,
     signal_base: usize,
     last_t: Duration,
     stats: LoggerStats,
@@ -430,12 +437,9 @@ impl Sink {
                     }
                     log.write(t.as_secs_f64(), channel, &self.frame_values)?;
                 }
-                if let Some((path, w)) = &mut self.candump {
-                    w.write(self.origin + t, frame, Some(*direction))
-                        .map_err(|source| LoggerError::Candump {
-                            path: path.clone(),
-                            source,
-                        })?;
+                if let Some(w) = &mut self.canlog {
+                    w.write(t, frame, Some(*direction))
+                        .map_err(LoggerError::CanLog)?;
                 }
             }
             Record::Signal {
@@ -463,11 +467,8 @@ impl Sink {
         if let Some(log) = &mut self.log {
             log.flush()?;
         }
-        if let Some((path, w)) = &mut self.candump {
-            w.flush().map_err(|source| LoggerError::Candump {
-                path: path.clone(),
-                source,
-            })?;
+        if let Some(w) = &mut self.canlog {
+            w.flush().map_err(LoggerError::CanLog)?;
         }
         let took = start.elapsed();
         self.stats.flushes += 1;
@@ -484,9 +485,8 @@ impl Sink {
             }
             log.finish()?;
         }
-        if let Some((path, w)) = self.candump {
-            w.finish()
-                .map_err(|source| LoggerError::Candump { path, source })?;
+        if let Some(w) = self.canlog {
+            w.finish().map_err(LoggerError::CanLog)?;
         }
         Ok(self.stats)
     }
@@ -533,30 +533,16 @@ impl Logger {
             Some(p) => Some(Log::create_with(p, &channels, &meta, options)?),
             None => None,
         };
-        let candump = match &config.candump {
-            Some((path, iface)) => {
-                let file = File::create(path).map_err(|source| LoggerError::Candump {
-                    path: path.clone(),
-                    source,
-                })?;
-                let w = CandumpWriter::new(BufWriter::new(file), iface).map_err(|source| {
-                    LoggerError::Candump {
-                        path: path.clone(),
-                        source,
-                    }
-                })?;
-                Some((path.clone(), w))
-            }
+        let canlog = match &config.candump {
+            Some((path, iface)) => Some(
+                CanLogWriter::create(path, iface, config.wall_clock_origin)
+                    .map_err(LoggerError::CanLog)?,
+            ),
             None => None,
         };
-        let origin = config
-            .wall_clock_origin
-            .and_then(|o| o.duration_since(SystemTime::UNIX_EPOCH).ok())
-            .unwrap_or_default();
         let mut sink = Sink {
             log,
-            candump,
-            origin,
+            canlog,
             signal_base: FRAME_CHANNELS.len(),
             last_t: Duration::ZERO,
             stats: LoggerStats::default(),
@@ -606,10 +592,7 @@ impl Logger {
                 sink.stats.dropped = consumer.dropped();
                 result.and_then(|()| sink.finish(&end))
             })
-            .map_err(|source| LoggerError::Candump {
-                path: PathBuf::from("(logger thread)"),
-                source,
-            })?;
+            .map_err(LoggerError::Spawn)?;
         Ok((
             LogSender {
                 ring: producer,
