@@ -96,7 +96,7 @@ if [ -f crates/sbw-py/pyproject.toml ]; then
   echo "report: 15 figures and reproduction.md in $report"
 fi
 
-step "pytest (logs of the sbw binary read back by the Python mcap reader)"
+step "pytest (logs of the sbw binary read back by the Python mcap reader and python-can)"
 # The debug binary `cargo test` built for tests/cli.rs (opt-level 1).
 SBW_BIN="$root/target/debug/sbw" "$py" -m pytest -q tests/python
 

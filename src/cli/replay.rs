@@ -1,17 +1,21 @@
-//! `sbw replay FILE`: decode a `candump -L` log with the same codecs the
-//! runtime uses, summarise it, and optionally write the decoded signals.
+//! `sbw replay FILE`: decode a bus log (`candump -L` `.log`, Vector
+//! `.asc` or `.blf`, by extension: [`sbw::can::log::canlog`]) with the
+//! same codecs the runtime uses, summarise it, and optionally write the
+//! decoded signals.
 //!
 //! Every frame is accounted for: decoded, a decode error (counted per id,
-//! the first one quoted with its line), an unknown id (counted and listed),
-//! or a bus error frame. A line that is not candump syntax stops the replay
-//! with its line number: a log that cannot be read completely is not
-//! summarised as if it were.
+//! the first one quoted with its line or byte offset), an unknown id
+//! (counted and listed), or a bus error frame; records that are not CAN
+//! frames (ASC statistics, BLF markers) are counted as skipped. A line or
+//! object that cannot be read stops the replay with its line number or
+//! byte offset: a log that cannot be read completely is not summarised as
+//! if it were.
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Write};
+use std::io::{BufWriter, Write};
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, SystemTime};
 
 use clap::Args;
 use sbw::can::codec::odrive::{self, NodeId};
@@ -19,7 +23,8 @@ use sbw::can::codec::sensowheel::{self, Mode};
 use sbw::can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
 use sbw::can::driver::DriveKind;
 use sbw::can::e2e::E2eStatus;
-use sbw::can::log::candump::{CandumpReader, Payload};
+use sbw::can::log::candump::Payload;
+use sbw::can::log::canlog::{CanLogReader, CanLogWriter, Position};
 use sbw::can::{CanFrame, DecodeError};
 
 use super::run::motor_parser;
@@ -28,7 +33,8 @@ use super::Error;
 /// Arguments of `sbw replay`.
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// The `candump -L` log to decode.
+    /// The bus log to decode: `candump -L` (`.log`), Vector ASC (`.asc`)
+    /// or Vector BLF (`.blf`).
     pub file: PathBuf,
     /// The drive protocol on the bus.
     #[arg(
@@ -44,9 +50,15 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub node_id: Option<u8>,
     /// Write the decoded signals as CSV rows `t,line,id,message,signal,value`
-    /// (t in seconds from the first frame; SI units).
+    /// (t in seconds from the first frame; SI units; `line` is the line of
+    /// a text log, the frame's index from 1 in a BLF file).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write every frame read (and every error frame) to a bus log in
+    /// the format of its extension: `.log`, `.asc` or `.blf`; a
+    /// conversion, e.g. a CANalyzer BLF to candump for can-utils.
+    #[arg(long, value_name = "FILE.{log,asc,blf}")]
+    pub frames: Option<PathBuf>,
 }
 
 /// One decoded message: its name and (signal, value) pairs.
@@ -219,7 +231,7 @@ struct IdStats {
     message: Option<&'static str>,
     frames: u64,
     errors: u64,
-    first_error: Option<(usize, String)>,
+    first_error: Option<(Position, String)>,
 }
 
 fn id_text(f: &CanFrame) -> String {
@@ -244,8 +256,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     };
     let node = NodeId::new(node_raw)
         .ok_or_else(|| format!("--node-id {node_raw} outside 0..={}", NodeId::MAX))?;
-    let input =
-        File::open(&args.file).map_err(|e| format!("{}: cannot open: {e}", args.file.display()))?;
+    let mut input = CanLogReader::open(&args.file).map_err(|e| e.to_string())?;
     let sensor_cfg = TorqueSensorConfig::DEFAULT;
     let mut decoder = Decoder {
         motor: args.motor,
@@ -270,8 +281,42 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     let mut ifaces: BTreeMap<String, u64> = BTreeMap::new();
     let (mut frames, mut error_frames, mut decode_errors, mut rows) = (0u64, 0u64, 0u64, 0u64);
     let mut span: Option<(Duration, Duration)> = None;
-    for item in CandumpReader::new(BufReader::new(input)) {
-        let (line, entry) = item.map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let mut frames_out: Option<(CanLogWriter, Duration)> = None;
+    let mut index = 0usize;
+    for item in input.by_ref() {
+        let (pos, entry) = item.map_err(|e| e.to_string())?;
+        index += 1;
+        if let Some(path) = &args.frames {
+            if frames_out.is_none() {
+                // A log of wall-clock times (after 1990) keeps its date as
+                // the written log's origin; any other counts from 0.
+                let origin = if entry.time >= Duration::from_secs(631_152_000) {
+                    entry.time
+                } else {
+                    Duration::ZERO
+                };
+                let wall = (origin > Duration::ZERO).then(|| SystemTime::UNIX_EPOCH + origin);
+                let iface = if entry.iface.chars().all(|c| c.is_ascii_digit()) {
+                    // A Vector channel (1-based) as a SocketCAN name.
+                    format!(
+                        "can{}",
+                        entry.iface.parse::<u32>().unwrap_or(1).saturating_sub(1)
+                    )
+                } else {
+                    entry.iface.clone()
+                };
+                let w = CanLogWriter::create(path, &iface, wall).map_err(|e| e.to_string())?;
+                frames_out = Some((w, origin));
+            }
+            if let Some((w, origin)) = &mut frames_out {
+                w.write_entry(entry.time.saturating_sub(*origin), &entry)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        let line = match pos {
+            Position::Line(l) => l,
+            Position::Offset(_) => index,
+        };
         *ifaces.entry(entry.iface.clone()).or_default() += 1;
         let t = entry.time;
         span = Some(match span {
@@ -315,11 +360,25 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
                 decode_errors += 1;
                 stats.errors += 1;
                 if stats.first_error.is_none() {
-                    stats.first_error = Some((line, msg));
+                    stats.first_error = Some((pos, msg));
                 }
             }
         }
     }
+    let frames_written = match (frames_out, &args.frames) {
+        (Some((w, _)), _) => {
+            w.finish().map_err(|e| e.to_string())?;
+            Some(index)
+        }
+        (None, Some(path)) => {
+            // No frames: still an (empty) log, so that a pipeline finds it.
+            CanLogWriter::create(path, "can0", None)
+                .and_then(CanLogWriter::finish)
+                .map_err(|e| e.to_string())?;
+            Some(0)
+        }
+        (None, None) => None,
+    };
     if let Some((path, mut w)) = csv.take() {
         w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
     }
@@ -340,6 +399,18 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
             ifaces.join(", ")
         )?,
         None => writeln!(out, "{}: no frames", args.file.display())?,
+    }
+    let (skipped, first_skipped) = input.skipped();
+    if skipped > 0 {
+        write!(
+            out,
+            "{skipped} {} records that are not CAN frames skipped",
+            input.format().name()
+        )?;
+        if let Some(at) = first_skipped {
+            write!(out, " (first at {at})")?;
+        }
+        writeln!(out)?;
     }
     if !by_id.is_empty() {
         writeln!(
@@ -369,8 +440,8 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
             "{idt:<10}  {name:<34}  {:>8}  {:>6}",
             s.frames, s.errors
         )?;
-        if let Some((line, msg)) = &s.first_error {
-            write!(out, "  first at line {line}: {msg}")?;
+        if let Some((pos, msg)) = &s.first_error {
+            write!(out, "  first at {pos}: {msg}")?;
         }
         writeln!(out)?;
     }
@@ -391,6 +462,9 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     }
     if let Some(p) = &args.out {
         writeln!(out, "wrote {rows} signal rows to {}", p.display())?;
+    }
+    if let (Some(p), Some(n)) = (&args.frames, frames_written) {
+        writeln!(out, "wrote {n} frames to {}", p.display())?;
     }
     Ok(())
 }

@@ -102,10 +102,11 @@ pub struct RunArgs {
     /// `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Also write the raw frames as a `candump -L` text log (readable by
-    /// `sbw replay`).
-    #[arg(long)]
-    candump: Option<PathBuf>,
+    /// Also write the raw frames as a bus log, in the format of the
+    /// extension: `.log` (`candump -L`), `.asc` or `.blf` (Vector
+    /// CANalyzer / CANoe); all three are read by `sbw replay`.
+    #[arg(long, alias = "candump", value_name = "FILE.{log,asc,blf}")]
+    canlog: Option<PathBuf>,
     /// Flush the logs (close the MCAP chunk) every N ms of wall-clock
     /// time: a run killed with `kill -9` loses at most the last interval
     /// (`sbw log recover` repairs the file).
@@ -570,7 +571,7 @@ fn log_sample(tx: &mut sbw::can::log::thread::LogSender, at: Duration, s: &Sampl
 }
 
 /// Hand the period's raw frames to the logger (`/can/tx`, `/can/rx`,
-/// candump), or just forget them; returns how many did not fit the tap.
+/// the bus log), or just forget them; returns how many did not fit the tap.
 fn log_frames<B: CanBus>(
     tap: &mut Tap<B, TAP_FRAMES>,
     tx: Option<&mut sbw::can::log::thread::LogSender>,
@@ -612,12 +613,12 @@ pub fn flush_interval(ms: f64) -> Result<Duration, Error> {
 
 fn logger(
     out: Option<&Path>,
-    candump: Option<(&Path, &str)>,
+    canlog: Option<(&Path, &str)>,
     meta: &[(&str, String)],
     flush: Duration,
     fsync: bool,
 ) -> Result<Option<(sbw::can::log::thread::LogSender, Logger)>, Error> {
-    if out.is_none() && candump.is_none() {
+    if out.is_none() && canlog.is_none() {
         return Ok(None);
     }
     if let Some(path) = out {
@@ -632,8 +633,8 @@ fn logger(
     if let Some(path) = out {
         cfg = cfg.mcap(path);
     }
-    if let Some((path, iface)) = candump {
-        cfg = cfg.candump(path, iface);
+    if let Some((path, iface)) = canlog {
+        cfg = cfg.canlog(path, iface);
     }
     for (k, v) in meta {
         cfg = cfg.metadata(k, v.clone());
@@ -664,6 +665,15 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
         }
     }
+    if let Some(path) = &args.canlog {
+        if sbw::can::log::canlog::CanLogFormat::from_path(path).is_none() {
+            return Err(format!(
+                "{}: --canlog writes .log (candump), .asc or .blf (Vector)",
+                path.display()
+            )
+            .into());
+        }
+    }
     let verdict = safety::check(&p, kind, &args.preflight)?;
     let meta = [
         ("controller", kind.to_string()),
@@ -684,7 +694,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     };
     let mut log = logger(
         args.out.as_deref(),
-        args.candump.as_deref().map(|p| (p, iface.as_str())),
+        args.canlog.as_deref().map(|p| (p, iface.as_str())),
         &meta,
         flush,
         args.fsync,

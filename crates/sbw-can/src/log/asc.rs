@@ -60,7 +60,7 @@ use std::time::{Duration, SystemTime};
 use embedded_can::{ExtendedId, Frame as _, Id, StandardId};
 
 use crate::log::calendar::{Civil, MONTHS, WEEKDAYS};
-use crate::log::candump::{Direction, Entry, Payload};
+use crate::log::candump::{Direction, Entry, Payload, CAN_ERR_BUSERROR};
 use crate::CanFrame;
 
 /// Why an ASC line could not be read.
@@ -386,8 +386,10 @@ impl<R: BufRead> AscReader<R> {
             return Ok(Line::OtherEvent);
         }
         if rest[1].eq_ignore_ascii_case("ErrorFrame") {
+            // Vector's error frame is a bus error: SocketCAN's class
+            // CAN_ERR_BUSERROR, as python-can maps it.
             let payload = Payload::ErrorFrame {
-                class: 0,
+                class: CAN_ERR_BUSERROR,
                 data: [0; 8],
                 len: 0,
             };

@@ -60,7 +60,7 @@ use flate2::write::ZlibEncoder;
 use flate2::Compression;
 
 use crate::log::calendar::Civil;
-use crate::log::candump::{Direction, Entry, Payload};
+use crate::log::candump::{Direction, Entry, Payload, CAN_ERR_BUSERROR};
 use crate::CanFrame;
 
 /// The file header's size.
@@ -698,7 +698,9 @@ impl<R: Read> BlfReader<R> {
         }
         let padded = (size + size % 4).min(b.len());
         let flags = u32_at(b, BASE_HEADER);
-        let stamp = u64_at(b, BASE_HEADER + if version == 1 { 8 } else { 8 });
+        // The timestamp follows the flags and two 16-bit fields in v1, and
+        // the flags, status, reserved byte and version in v2: offset 8 in both.
+        let stamp = u64_at(b, BASE_HEADER + 8);
         let body_at = header_size.max(BASE_HEADER + ext);
         let body = &b[body_at..size];
         let result = (|| {
@@ -751,8 +753,10 @@ impl<R: Read> BlfReader<R> {
                     data[..usize::from(len)].copy_from_slice(&body[24..24 + usize::from(len)]);
                     (
                         u16_at(body, 0),
+                        // A bus error (SocketCAN's CAN_ERR_BUSERROR), as
+                        // python-can maps Vector's error frames.
                         Payload::ErrorFrame {
-                            class: 0,
+                            class: CAN_ERR_BUSERROR,
                             data,
                             len,
                         },

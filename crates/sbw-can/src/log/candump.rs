@@ -55,6 +55,10 @@ use crate::CanFrame;
 /// The SocketCAN error-frame flag in an 8-digit id.
 pub const CAN_ERR_FLAG: u32 = 0x2000_0000;
 
+/// The SocketCAN error class "bus error" (`linux/can/error.h`): what a
+/// Vector ASC / BLF error frame, which has no class, becomes.
+pub const CAN_ERR_BUSERROR: u32 = 0x80;
+
 /// Received or transmitted by the logging host.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Direction {
@@ -309,6 +313,26 @@ impl<W: Write> CandumpWriter<W> {
     ) -> io::Result<()> {
         self.buf.clear();
         let _ = write_line(&mut self.buf, time, &self.iface, frame, direction);
+        self.buf.push('\n');
+        self.out.write_all(self.buf.as_bytes())
+    }
+
+    /// Write an error frame of error class `class` (the id without
+    /// [`CAN_ERR_FLAG`]) and its data bytes (at most 8 are written).
+    pub fn write_error_frame(&mut self, time: Duration, class: u32, data: &[u8]) -> io::Result<()> {
+        use fmt::Write as _;
+        self.buf.clear();
+        let _ = write!(
+            self.buf,
+            "({}.{:06}) {} {:08X}#",
+            time.as_secs(),
+            time.subsec_micros(),
+            self.iface,
+            (class & 0x1FFF_FFFF) | CAN_ERR_FLAG
+        );
+        for b in data.iter().take(8) {
+            let _ = write!(self.buf, "{b:02X}");
+        }
         self.buf.push('\n');
         self.out.write_all(self.buf.as_bytes())
     }

@@ -41,7 +41,7 @@ use std::time::{Duration, SystemTime};
 
 use crate::log::asc::{AscError, AscReader, AscWriter};
 use crate::log::blf::{BlfError, BlfReader, BlfWriter, Offset};
-use crate::log::candump::{CandumpError, CandumpReader, CandumpWriter, Direction, Entry};
+use crate::log::candump::{CandumpError, CandumpReader, CandumpWriter, Direction, Entry, Payload};
 use crate::CanFrame;
 
 /// The bus-log formats.
@@ -106,6 +106,8 @@ pub enum CanLogError {
     Io {
         /// The file.
         path: PathBuf,
+        /// What was being done: `open`, `create`, `write`.
+        action: &'static str,
         /// The OS error.
         source: io::Error,
     },
@@ -125,7 +127,11 @@ impl fmt::Display for CanLogError {
                 "{}: unknown bus-log format (use .log for candump, .asc or .blf for Vector)",
                 p.display()
             ),
-            CanLogError::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            CanLogError::Io {
+                path,
+                action,
+                source,
+            } => write!(f, "{}: cannot {action}: {source}", path.display()),
             CanLogError::Candump(p, e) => write!(f, "{}: {e}", p.display()),
             CanLogError::Asc(p, e) => write!(f, "{}: {e}", p.display()),
             CanLogError::Blf(p, e) => write!(f, "{}: {e}", p.display()),
@@ -187,6 +193,7 @@ impl CanLogWriter {
         let format = format_of(path)?;
         let io_err = |source| CanLogError::Io {
             path: path.to_path_buf(),
+            action: "create",
             source,
         };
         let file = BufWriter::new(File::create(path).map_err(io_err)?);
@@ -220,6 +227,7 @@ impl CanLogWriter {
     fn io(&self) -> impl Fn(io::Error) -> CanLogError + '_ {
         move |source| CanLogError::Io {
             path: self.path.clone(),
+            action: "write",
             source,
         }
     }
@@ -239,6 +247,34 @@ impl CanLogWriter {
         r.map_err(self.io())
     }
 
+    /// Write an error frame at clock time `t`: candump keeps its class and
+    /// data bytes (`2000xxxx#…`); ASC (`ErrorFrame`) and BLF
+    /// (`CAN_ERROR_EXT`) keep the time and channel only.
+    pub fn write_error_frame(
+        &mut self,
+        t: Duration,
+        class: u32,
+        data: &[u8],
+    ) -> Result<(), CanLogError> {
+        let r = match &mut self.w {
+            Writer::Candump(w) => w.write_error_frame(self.origin + t, class, data),
+            Writer::Asc(w) => w.write_error_frame(t),
+            Writer::Blf(w) => w.write_error_frame(t),
+        };
+        r.map_err(self.io())
+    }
+
+    /// Write an [`Entry`] read from another log at its time `time` on the
+    /// same clock as this writer's origin (a converter's loop body).
+    pub fn write_entry(&mut self, time: Duration, entry: &Entry) -> Result<(), CanLogError> {
+        match &entry.payload {
+            Payload::Frame(f) => self.write(time, f, entry.direction),
+            Payload::ErrorFrame { class, data, len } => {
+                self.write_error_frame(time, *class, &data[..usize::from(*len).min(8)])
+            }
+        }
+    }
+
     /// Make what was written so far reach the file.
     pub fn flush(&mut self) -> Result<(), CanLogError> {
         let r = match &mut self.w {
@@ -254,6 +290,7 @@ impl CanLogWriter {
     pub fn finish(self) -> Result<(), CanLogError> {
         let io = |source| CanLogError::Io {
             path: self.path.clone(),
+            action: "write",
             source,
         };
         match self.w {
@@ -287,6 +324,7 @@ impl CanLogReader {
         let format = format_of(path)?;
         let file = BufReader::new(File::open(path).map_err(|source| CanLogError::Io {
             path: path.to_path_buf(),
+            action: "open",
             source,
         })?);
         let r = match format {
