@@ -98,7 +98,8 @@ pub struct RunArgs {
     /// Run time [s].
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     duration: f64,
-    /// Log file (`.mcap`): the signals and the raw frames (`/can/rx`,
+    /// Log file (`.mcap`, or `.mf4` for ASAM MDF 4, written at the end of
+    /// the run, not crash-safe): the signals and the raw frames (`/can/rx`,
     /// `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -622,8 +623,11 @@ fn logger(
         return Ok(None);
     }
     if let Some(path) = out {
-        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
-            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        if !matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("mcap" | "mf4")
+        ) {
+            return Err(format!("{}: `sbw run` logs to .mcap or .mf4", path.display()).into());
         }
     }
     let chans = channels();
@@ -661,8 +665,11 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         node(args.node_id)?;
     }
     if let Some(path) = &args.out {
-        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
-            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        if !matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("mcap" | "mf4")
+        ) {
+            return Err(format!("{}: `sbw run` logs to .mcap or .mf4", path.display()).into());
         }
     }
     if let Some(path) = &args.canlog {

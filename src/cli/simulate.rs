@@ -133,7 +133,7 @@ pub struct SimulateArgs {
     /// Reference-law damping k_ref [Nms/rad] (`--controller reference`).
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub k_ref: f64,
-    /// Log file: `.mcap` or `.csv`.
+    /// Log file: `.mcap`, `.csv` or `.mf4` (ASAM MDF 4).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -252,7 +252,7 @@ pub fn run_loop(sim: &mut ClosedLoop<f64>, periods: usize, label: &str) -> Trace
     )
 }
 
-/// Write a trace to `.mcap` or `.csv`, always calling `finish()`.
+/// Write a trace to `.mcap`, `.csv` or `.mf4`, always calling `finish()`.
 pub fn write_log(path: &Path, trace: &Trace, metadata: &[(&str, String)]) -> Result<(), Error> {
     let channels: Vec<Channel> = CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect();
     let mut log = Log::create(path, &channels, metadata)?;

@@ -13,7 +13,8 @@
 //! | [`asc`] | Vector ASC text logs: writer and line-numbered parser |
 //! | [`blf`] | Vector BLF binary logs: writer and offset-naming parser |
 //! | [`calendar`] | UTC dates of Unix times for the ASC and BLF headers |
-//! | [`read`] | reading MCAP and CSV logs back into signals |
+//! | [`read`] | reading MCAP, CSV and MDF4 logs back into signals |
+//! | [`mdf4`] | ASAM MDF 4 (`.mf4`): writer and reader of sorted, uncompressed numeric channels |
 //! | [`guard`] | the record-length guard of the MCAP reader |
 //! | [`recover`] | completing an MCAP log that was cut off |
 //!
@@ -55,6 +56,7 @@ pub mod canlog;
 pub mod csv;
 pub mod guard;
 pub mod mcap;
+pub mod mdf4;
 pub mod read;
 pub mod recover;
 pub mod ring;
@@ -115,7 +117,7 @@ pub enum LogError {
         /// The writer's message.
         message: String,
     },
-    /// The file name has no `.mcap` or `.csv` extension.
+    /// The file name has no `.mcap`, `.csv` or `.mf4` extension.
     UnknownFormat(PathBuf),
     /// `write` was called with a channel index that was not declared.
     UnknownChannel(usize),
@@ -143,7 +145,7 @@ impl fmt::Display for LogError {
             }
             LogError::UnknownFormat(p) => write!(
                 f,
-                "{}: unknown log format (use a .mcap or .csv file name)",
+                "{}: unknown log format (use a .mcap, .csv or .mf4 file name)",
                 p.display()
             ),
             LogError::UnknownChannel(i) => write!(f, "log channel {i} was not declared"),
@@ -196,11 +198,13 @@ pub enum Log {
     Mcap(Box<mcap::McapLog>),
     /// CSV.
     Csv(csv::CsvLog),
+    /// ASAM MDF 4 (written at `finish`: not crash-safe, see [`mdf4`]).
+    Mdf4(mdf4::Mdf4Log),
 }
 
 impl Log {
     create_with_default_options!(
-        /// Create `path` (`.mcap` or `.csv`) with the given channels and
+        /// Create `path` (`.mcap`, `.csv` or `.mf4`) with the given channels and
         /// metadata (stored as an MCAP metadata record named `sbw`, or as `#`
         /// comment lines at the top of a CSV file).
         impl AsRef<Path>
@@ -221,6 +225,9 @@ impl Log {
             Some("csv") => Ok(Log::Csv(csv::CsvLog::create_with(
                 path, channels, metadata, options,
             )?)),
+            Some("mf4") => Ok(Log::Mdf4(mdf4::Mdf4Log::create_with(
+                path, channels, metadata, options,
+            )?)),
             _ => Err(LogError::UnknownFormat(path.to_path_buf())),
         }
     }
@@ -232,6 +239,7 @@ impl Log {
         match self {
             Log::Mcap(l) => l.flush(),
             Log::Csv(l) => l.flush(),
+            Log::Mdf4(l) => l.flush(),
         }
     }
 
@@ -241,6 +249,7 @@ impl Log {
         match self {
             Log::Mcap(l) => l.write(t, channel, values),
             Log::Csv(l) => l.write(t, channel, values),
+            Log::Mdf4(l) => l.write(t, channel, values),
         }
     }
 
@@ -254,6 +263,7 @@ impl Log {
         match self {
             Log::Mcap(l) => l.write_metadata(name, pairs),
             Log::Csv(_) => Ok(()),
+            Log::Mdf4(l) => l.write_metadata(name, pairs),
         }
     }
 
@@ -262,6 +272,7 @@ impl Log {
         match self {
             Log::Mcap(l) => (*l).finish(),
             Log::Csv(l) => l.finish(),
+            Log::Mdf4(l) => l.finish(),
         }
     }
 }

@@ -36,6 +36,9 @@ pub enum Format {
     Mcap,
     /// CSV with `t,topic.field,…` columns (the [`super::csv`] writer).
     Csv,
+    /// ASAM MDF 4 ([`super::mdf4`]: sbw's writer, asammdf, ControlDesk,
+    /// CANape).
+    Mdf4,
 }
 
 /// One topic: its fields and, per message, the time and the values.
@@ -159,6 +162,14 @@ pub enum ReadError {
         /// What is wrong.
         message: String,
     },
+    /// An MDF4 file that cannot be read (truncated, an unsupported block
+    /// or channel, a channel without the unit it needs).
+    Mdf4 {
+        /// The file.
+        path: PathBuf,
+        /// What and where (block offset, data group, channel).
+        message: String,
+    },
     /// A channel (`topic.field`) that the log does not contain.
     MissingChannel {
         /// The file.
@@ -208,6 +219,7 @@ impl fmt::Display for ReadError {
                 line,
                 message,
             } => write!(f, "{}:{line}: {message}", path.display()),
+            ReadError::Mdf4 { path, message } => write!(f, "{}: MDF4: {message}", path.display()),
             ReadError::MissingChannel {
                 path,
                 channel,
@@ -235,7 +247,9 @@ impl std::error::Error for ReadError {
     }
 }
 
-/// Read a log: MCAP when the file starts with the MCAP magic bytes, CSV
+/// Read a log: MCAP when the file starts with the MCAP magic bytes, MDF4
+/// when it starts with `MDF     ` or is named `.mf4` (its θ_mot, M_tb,
+/// M_mot found by sbw's names: [`super::mdf4::resolve_sbw_signals`]), CSV
 /// when its name ends in `.csv`, otherwise [`ReadError::NotMcap`].
 pub fn read(path: impl AsRef<Path>) -> Result<LogData, ReadError> {
     let path = path.as_ref();
@@ -245,6 +259,15 @@ pub fn read(path: impl AsRef<Path>) -> Result<LogData, ReadError> {
     })?;
     if bytes.starts_with(mcap::MAGIC) {
         read_mcap_bytes(path, &bytes)
+    } else if bytes.starts_with(b"MDF     ")
+        || path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("mf4"))
+    {
+        let mut log = super::mdf4::read_mdf4_bytes(path, &bytes)?;
+        super::mdf4::resolve_sbw_signals(&mut log, None)?;
+        Ok(log)
     } else if path.extension().and_then(|e| e.to_str()) == Some("csv") {
         let text = String::from_utf8(bytes).map_err(|e| ReadError::Csv {
             path: path.to_path_buf(),

@@ -1,0 +1,880 @@
+//! ASAM MDF 4 measurement files (`.mf4`, as dSPACE ControlDesk, Vector
+//! CANape and `asammdf` write them): a minimal writer and reader of
+//! sorted, uncompressed data groups of numeric channels.
+//!
+//! Why not a crate: `mdf4-rs` and `mf4-rs` were looked at on crates.io;
+//! neither could be checked here against asammdf in the time available,
+//! and the subset sbw needs is small and fully specified by ASAM MDF 4.1.
+//! `asammdf` (pinned in `scripts/requirements-test.txt`) is the reference
+//! the tests check both directions against.
+//!
+//! | block | what this module writes / reads |
+//! |---|---|
+//! | `ID` | `MDF     `, `4.10`, program `sbw` |
+//! | `HD` | start time (ns since the epoch), first data group, file history |
+//! | `FH` | one file-history entry naming sbw (MDF 4.1 requires one) |
+//! | `DG` | one per [`Channel`] (topic); record id size 0 (sorted) |
+//! | `CG` | one per data group, acquisition name = the topic, cycle count, record size |
+//! | `CN` | the master `t` (type 2, time, s), then one per field, `topic.field`, float64 LE; unit from the field name |
+//! | `TX` / `MD` | names, units, comments (`MD` XML: the metadata as `<e name="key">` of the header comment) |
+//! | `CC` | read: identity (0) and linear (1, `phys = a0 + a1·raw`); not written (the values are physical) |
+//! | `DT` / `DL` | records; written as one `DT` per group, read also through a `DL` list |
+//!
+//! Read as well: unsigned and signed integer channels (8, 16, 32, 64
+//! bits, little-endian, byte-aligned) and float32, the invalidation bit
+//! (an invalid sample is NaN). Refused with an error naming the file and
+//! the channel or block: unsorted groups, compressed data (`DZ`, `HL`),
+//! other conversions (tables, formulas), big-endian or bit-packed
+//! channels, a truncated file, a link outside it.
+//!
+//! The writer keeps the samples in memory and writes the file at
+//! [`Mdf4Log::finish`]: an MDF4 log is not crash-safe the way the MCAP log
+//! is (log both when a run may be killed).
+//!
+//! ```no_run
+//! use sbw_can::log::{Channel, Log};
+//! let channels = [Channel::new("/measurement", &["theta_mot", "m_tb"])];
+//! let mut log = Log::create("run.mf4", &channels, &[("controller", "none".into())]).unwrap();
+//! log.write(0.001, 0, &[0.01, 0.12]).unwrap();
+//! log.finish().unwrap();
+//! let back = sbw_can::log::read::read("run.mf4").unwrap();
+//! assert_eq!(back.signal("/measurement", "m_tb").unwrap().1, &[0.12]);
+//! ```
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+use super::read::{Format, LogData, ReadError, Series};
+use super::{check_write, Channel, LogError, LogOptions};
+
+/// The SI unit sbw writes for a field, by its name.
+#[must_use]
+pub fn unit_of(field: &str) -> &'static str {
+    if field == "t" {
+        "s"
+    } else if field.starts_with("theta") {
+        "rad"
+    } else if field.starts_with("omega") {
+        "rad/s"
+    } else if field.starts_with("m_") {
+        "Nm"
+    } else {
+        ""
+    }
+}
+
+// ----- writing -------------------------------------------------------------
+
+/// A file being assembled: blocks appended at 8-byte aligned offsets.
+struct Blocks {
+    buf: Vec<u8>,
+}
+
+impl Blocks {
+    /// Append a block; returns its offset. `links` are absolute offsets.
+    fn block(&mut self, id: &[u8; 2], links: &[u64], data: &[u8]) -> u64 {
+        let at = self.buf.len() as u64;
+        let len = 24 + 8 * links.len() + data.len();
+        self.buf.extend_from_slice(b"##");
+        self.buf.extend_from_slice(id);
+        self.buf.extend_from_slice(&[0; 4]);
+        self.buf.extend_from_slice(&(len as u64).to_le_bytes());
+        self.buf
+            .extend_from_slice(&(links.len() as u64).to_le_bytes());
+        for l in links {
+            self.buf.extend_from_slice(&l.to_le_bytes());
+        }
+        self.buf.extend_from_slice(data);
+        while !self.buf.len().is_multiple_of(8) {
+            self.buf.push(0);
+        }
+        at
+    }
+
+    fn text(&mut self, id: &[u8; 2], s: &str) -> u64 {
+        let mut d = s.as_bytes().to_vec();
+        d.push(0);
+        while !d.len().is_multiple_of(8) {
+            d.push(0);
+        }
+        self.block(id, &[], &d)
+    }
+
+    fn patch(&mut self, at: u64, link: usize, to: u64) {
+        let i = at as usize + 24 + 8 * link;
+        self.buf[i..i + 8].copy_from_slice(&to.to_le_bytes());
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// An MDF4 log being written (see the module docs: in memory until
+/// [`finish`](Self::finish)).
+pub struct Mdf4Log {
+    path: PathBuf,
+    channels: Vec<Channel>,
+    metadata: Vec<(String, String)>,
+    records: Vec<Vec<u8>>,
+    counts: Vec<u64>,
+    last_t: f64,
+    start: SystemTime,
+    fsync: bool,
+}
+
+impl Mdf4Log {
+    create_with_default_options!(
+        /// Create the file (written at [`finish`](Self::finish); created
+        /// empty now so that a path that cannot be written fails here).
+        &Path
+    );
+
+    /// [`create`](Self::create) with options.
+    pub fn create_with(
+        path: &Path,
+        channels: &[Channel],
+        metadata: &[(&str, String)],
+        options: LogOptions,
+    ) -> Result<Self, LogError> {
+        File::create(path).map_err(LogError::io(path))?;
+        Ok(Mdf4Log {
+            path: path.to_path_buf(),
+            channels: channels.to_vec(),
+            metadata: metadata
+                .iter()
+                .map(|(k, v)| ((*k).to_string(), v.clone()))
+                .collect(),
+            records: vec![Vec::new(); channels.len()],
+            counts: vec![0; channels.len()],
+            last_t: 0.0,
+            start: SystemTime::now(),
+            fsync: options.fsync,
+        })
+    }
+
+    /// Record `values` of channel `channel` at time `t` seconds.
+    pub fn write(&mut self, t: f64, channel: usize, values: &[f64]) -> Result<(), LogError> {
+        check_write(&self.channels, self.last_t, t, channel, values)?;
+        self.last_t = t;
+        let r = &mut self.records[channel];
+        r.extend_from_slice(&t.to_le_bytes());
+        for v in values {
+            r.extend_from_slice(&v.to_le_bytes());
+        }
+        self.counts[channel] += 1;
+        Ok(())
+    }
+
+    /// Add metadata (written into the header comment).
+    pub fn write_metadata(
+        &mut self,
+        _name: &str,
+        pairs: &[(String, String)],
+    ) -> Result<(), LogError> {
+        self.metadata.extend(pairs.iter().cloned());
+        Ok(())
+    }
+
+    /// Nothing reaches the file before [`finish`](Self::finish) (module docs).
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        Ok(())
+    }
+
+    /// Assemble and write the file.
+    pub fn finish(self) -> Result<(), LogError> {
+        let io = LogError::io(&self.path);
+        let mut b = Blocks {
+            buf: Vec::with_capacity(4096 + self.records.iter().map(Vec::len).sum::<usize>()),
+        };
+        // ID block (64 bytes).
+        b.buf.extend_from_slice(b"MDF     4.10    sbw     ");
+        b.buf.extend_from_slice(&[0; 4]);
+        b.buf.extend_from_slice(&410u16.to_le_bytes());
+        b.buf.resize(64, 0);
+        let start_ns = self
+            .start
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        let mut hd_data = Vec::with_capacity(32);
+        hd_data.extend_from_slice(&start_ns.to_le_bytes());
+        // tz/dst offsets 0, time flags 0 (UTC), class 0, flags 0.
+        hd_data.extend_from_slice(&[0; 8]);
+        hd_data.extend_from_slice(&[0; 16]);
+        let hd = b.block(b"HD", &[0; 6], &hd_data);
+        let mut comment = String::from("<HDcomment><TX>sbw log</TX><common_properties>");
+        for (k, v) in &self.metadata {
+            comment.push_str(&format!(
+                "<e name=\"{}\">{}</e>",
+                xml_escape(k),
+                xml_escape(v)
+            ));
+        }
+        comment.push_str("</common_properties></HDcomment>");
+        let md = b.text(b"MD", &comment);
+        b.patch(hd, 5, md);
+        let fh_md = b.text(
+            b"MD",
+            &format!(
+                "<FHcomment><TX>written by sbw</TX><tool_id>sbw</tool_id><tool_vendor>sbw developers</tool_vendor><tool_version>{}</tool_version></FHcomment>",
+                env!("CARGO_PKG_VERSION")
+            ),
+        );
+        let mut fh_data = start_ns.to_le_bytes().to_vec();
+        fh_data.extend_from_slice(&[0; 8]);
+        let fh = b.block(b"FH", &[0, fh_md], &fh_data);
+        b.patch(hd, 1, fh);
+        let mut prev_dg: Option<u64> = None;
+        for (ci, ch) in self.channels.iter().enumerate() {
+            let dg = b.block(b"DG", &[0; 4], &[0; 8]);
+            match prev_dg {
+                None => b.patch(hd, 0, dg),
+                Some(p) => b.patch(p, 0, dg),
+            }
+            prev_dg = Some(dg);
+            let record = 8 * (1 + ch.fields.len()) as u32;
+            let mut cg_data = Vec::with_capacity(32);
+            cg_data.extend_from_slice(&0u64.to_le_bytes());
+            cg_data.extend_from_slice(&self.counts[ci].to_le_bytes());
+            cg_data.extend_from_slice(&0u16.to_le_bytes());
+            cg_data.extend_from_slice(&u16::from(b'.').to_le_bytes());
+            cg_data.extend_from_slice(&[0; 4]);
+            cg_data.extend_from_slice(&record.to_le_bytes());
+            cg_data.extend_from_slice(&0u32.to_le_bytes());
+            let acq = b.text(b"TX", ch.topic);
+            let cg = b.block(b"CG", &[0, 0, acq, 0, 0, 0], &cg_data);
+            b.patch(dg, 1, cg);
+            let topic = ch.topic.trim_start_matches('/');
+            let names: Vec<String> = std::iter::once("t".to_string())
+                .chain(ch.fields.iter().map(|f| format!("{topic}.{f}")))
+                .collect();
+            let mut prev_cn: Option<u64> = None;
+            for (i, name) in names.iter().enumerate() {
+                let field = if i == 0 { "t" } else { ch.fields[i - 1] };
+                let tx = b.text(b"TX", name);
+                let unit = match unit_of(field) {
+                    "" => 0,
+                    u => b.text(b"TX", u),
+                };
+                let mut d = Vec::with_capacity(72);
+                d.push(if i == 0 { 2 } else { 0 }); // master / fixed-length
+                d.push(if i == 0 { 1 } else { 0 }); // sync: time
+                d.push(4); // float LE
+                d.push(0); // bit offset
+                d.extend_from_slice(&(8 * i as u32).to_le_bytes());
+                d.extend_from_slice(&64u32.to_le_bytes());
+                d.extend_from_slice(&0u32.to_le_bytes()); // flags
+                d.extend_from_slice(&0u32.to_le_bytes()); // inval bit
+                d.extend_from_slice(&[0; 4]); // precision, reserved, attachments
+                d.extend_from_slice(&[0; 48]); // ranges and limits (invalid)
+                let cn = b.block(b"CN", &[0, 0, tx, 0, 0, 0, unit, 0], &d);
+                match prev_cn {
+                    None => b.patch(cg, 1, cn),
+                    Some(p) => b.patch(p, 0, cn),
+                }
+                prev_cn = Some(cn);
+            }
+            let dt = b.block(b"DT", &[], &self.records[ci]);
+            b.patch(dg, 2, dt);
+        }
+        let mut f = BufWriter::new(File::create(&self.path).map_err(io)?);
+        f.write_all(&b.buf).map_err(io)?;
+        let file = f.into_inner().map_err(|e| io(e.into_error()))?;
+        if self.fsync {
+            file.sync_all().map_err(io)?;
+        }
+        Ok(())
+    }
+}
+
+// ----- reading -------------------------------------------------------------
+
+/// The bytes of a file with checked block access.
+struct Reader<'a> {
+    path: &'a Path,
+    b: &'a [u8],
+}
+
+struct Block<'a> {
+    id: [u8; 2],
+    links: Vec<u64>,
+    data: &'a [u8],
+}
+
+impl<'a> Reader<'a> {
+    fn err(&self, message: String) -> ReadError {
+        ReadError::Mdf4 {
+            path: self.path.to_path_buf(),
+            message,
+        }
+    }
+
+    fn block(&self, at: u64, what: &str) -> Result<Block<'a>, ReadError> {
+        let i = at as usize;
+        if at < 64 || i.checked_add(24).is_none_or(|e| e > self.b.len()) {
+            return Err(self.err(format!(
+                "{what} at byte offset {at}: outside the file ({} bytes; truncated?)",
+                self.b.len()
+            )));
+        }
+        let h = &self.b[i..i + 24];
+        if &h[..2] != b"##" {
+            return Err(self.err(format!(
+                "{what} at byte offset {at}: no block there (found {:02X?})",
+                &h[..4]
+            )));
+        }
+        let len = u64::from_le_bytes(h[8..16].try_into().unwrap_or_default());
+        let n = u64::from_le_bytes(h[16..24].try_into().unwrap_or_default());
+        let end = at.checked_add(len);
+        if end.is_none_or(|e| e > self.b.len() as u64) || len < 24 + 8 * n.min(1 << 20) {
+            return Err(self.err(format!(
+                "{what} ##{} at byte offset {at}: declares {len} bytes, the file has {} after it \
+                 (truncated?)",
+                String::from_utf8_lossy(&h[2..4]),
+                self.b.len() - i
+            )));
+        }
+        let links = (0..n as usize)
+            .map(|k| {
+                let o = i + 24 + 8 * k;
+                u64::from_le_bytes(self.b[o..o + 8].try_into().unwrap_or_default())
+            })
+            .collect();
+        Ok(Block {
+            id: [h[2], h[3]],
+            links,
+            data: &self.b[i + 24 + 8 * n as usize..i + len as usize],
+        })
+    }
+
+    fn expect(&self, at: u64, id: &[u8; 2], what: &str) -> Result<Block<'a>, ReadError> {
+        let blk = self.block(at, what)?;
+        if &blk.id != id {
+            return Err(self.err(format!(
+                "{what} at byte offset {at}: expected ##{}, found ##{}",
+                String::from_utf8_lossy(id),
+                String::from_utf8_lossy(&blk.id)
+            )));
+        }
+        Ok(blk)
+    }
+
+    /// The text of a TX block, or the XML of an MD block (0: none).
+    fn text(&self, at: u64, what: &str) -> Result<Option<String>, ReadError> {
+        if at == 0 {
+            return Ok(None);
+        }
+        let blk = self.block(at, what)?;
+        if &blk.id != b"TX" && &blk.id != b"MD" {
+            return Err(self.err(format!(
+                "{what} at byte offset {at}: not a ##TX or ##MD block"
+            )));
+        }
+        let end = blk
+            .data
+            .iter()
+            .position(|&c| c == 0)
+            .unwrap_or(blk.data.len());
+        let s = String::from_utf8_lossy(&blk.data[..end]).into_owned();
+        if &blk.id == b"MD" {
+            // A unit or name as MD: the text inside <TX>.
+            if let Some(inner) = s.split("<TX>").nth(1).and_then(|r| r.split("</TX>").next()) {
+                return Ok(Some(inner.to_string()));
+            }
+        }
+        Ok(Some(s))
+    }
+
+    /// The records of a data group: a DT, or a DL list of DTs.
+    fn data(&self, at: u64, what: &str) -> Result<Vec<u8>, ReadError> {
+        if at == 0 {
+            return Ok(Vec::new());
+        }
+        let blk = self.block(at, what)?;
+        match &blk.id {
+            b"DT" => Ok(blk.data.to_vec()),
+            b"DL" => {
+                let mut out = Vec::new();
+                let mut next = Some(blk);
+                let mut guard = 0;
+                while let Some(dl) = next {
+                    guard += 1;
+                    if guard > 1_000_000 {
+                        return Err(self.err(format!("{what}: a ##DL chain that loops")));
+                    }
+                    for &l in dl.links.iter().skip(1) {
+                        if l != 0 {
+                            out.extend_from_slice(self.expect(l, b"DT", what)?.data);
+                        }
+                    }
+                    next = match dl.links.first() {
+                        Some(&n) if n != 0 => Some(self.expect(n, b"DL", what)?),
+                        _ => None,
+                    };
+                }
+                Ok(out)
+            }
+            b"DZ" | b"HL" => Err(self.err(format!(
+                "{what} at byte offset {at}: compressed data (##{}) is not supported: save the \
+                 file uncompressed (asammdf: compression=0)",
+                String::from_utf8_lossy(&blk.id)
+            ))),
+            other => Err(self.err(format!(
+                "{what} at byte offset {at}: ##{} is not a data block",
+                String::from_utf8_lossy(other)
+            ))),
+        }
+    }
+}
+
+fn f64_at(d: &[u8], i: usize) -> f64 {
+    f64::from_le_bytes(d[i..i + 8].try_into().unwrap_or_default())
+}
+fn u32_at(d: &[u8], i: usize) -> u32 {
+    u32::from_le_bytes(d[i..i + 4].try_into().unwrap_or_default())
+}
+
+/// One channel as found: name, unit, how to read a value from a record.
+struct ChannelSpec {
+    name: String,
+    unit: Option<String>,
+    master: bool,
+    data_type: u8,
+    byte_offset: usize,
+    bytes: usize,
+    /// `phys = a0 + a1 * raw`.
+    linear: (f64, f64),
+    inval_bit: Option<u32>,
+}
+
+impl ChannelSpec {
+    fn value(&self, rec: &[u8], data_bytes: usize) -> f64 {
+        if let Some(bit) = self.inval_bit {
+            let byte = data_bytes + bit as usize / 8;
+            if rec.get(byte).is_some_and(|b| b >> (bit % 8) & 1 == 1) {
+                return f64::NAN;
+            }
+        }
+        let r = &rec[self.byte_offset..self.byte_offset + self.bytes];
+        let mut a = [0u8; 8];
+        a[..self.bytes].copy_from_slice(r);
+        let raw = match (self.data_type, self.bytes) {
+            (4, 8) => f64::from_le_bytes(a),
+            (4, 4) => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            (0, _) => u64::from_le_bytes(a) as f64,
+            (2, n) => {
+                // Sign-extend from n bytes.
+                let shift = 64 - 8 * n as u32;
+                ((u64::from_le_bytes(a) << shift) as i64 >> shift) as f64
+            }
+            _ => f64::NAN,
+        };
+        self.linear.0 + self.linear.1 * raw
+    }
+}
+
+/// Read an MDF4 file held in memory into one [`Series`] per channel group
+/// (topic: the group's acquisition name, else `/group<N>`; fields: the
+/// channel names; times: the master channel). The header comment's
+/// `<e name="key">value</e>` properties become the metadata; each
+/// channel's unit is in the metadata as `unit:<topic>.<name>`.
+pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> {
+    let r = Reader { path, b: bytes };
+    if bytes.len() < 64 || &bytes[..8] != b"MDF     " {
+        return Err(r.err("not an MDF file (no `MDF     ` identification block)".into()));
+    }
+    let version = String::from_utf8_lossy(&bytes[8..16]).trim().to_string();
+    if !version.starts_with('4') {
+        return Err(r.err(format!(
+            "MDF version {version}: only MDF 4.x is read (convert with asammdf)"
+        )));
+    }
+    let hd = r.expect(64, b"HD", "the header block")?;
+    let mut metadata = BTreeMap::new();
+    let comment_at = hd.links.get(5).copied().unwrap_or(0);
+    if comment_at != 0 {
+        let blk = r.block(comment_at, "the header comment")?;
+        {
+            let end = blk
+                .data
+                .iter()
+                .position(|&c| c == 0)
+                .unwrap_or(blk.data.len());
+            let s = String::from_utf8_lossy(&blk.data[..end]);
+            for part in s.split("<e name=\"").skip(1) {
+                if let Some((k, rest)) = part.split_once('"') {
+                    let v = rest
+                        .split_once('>')
+                        .and_then(|(_, v)| v.split("</e>").next())
+                        .unwrap_or_default();
+                    let un = |x: &str| {
+                        x.replace("&lt;", "<")
+                            .replace("&gt;", ">")
+                            .replace("&quot;", "\"")
+                            .replace("&amp;", "&")
+                    };
+                    metadata.insert(un(k), un(v));
+                }
+            }
+        }
+    }
+    let mut topics = Vec::new();
+    let mut dg_at = hd.links.first().copied().unwrap_or(0);
+    let mut gi = 0usize;
+    while dg_at != 0 {
+        let what = format!("data group {gi}");
+        let dg = r.expect(dg_at, b"DG", &what)?;
+        let rec_id = dg.data.first().copied().unwrap_or(0);
+        let cg_at = dg.links.get(1).copied().unwrap_or(0);
+        if cg_at == 0 {
+            dg_at = dg.links[0];
+            gi += 1;
+            continue;
+        }
+        let cg = r.expect(cg_at, b"CG", &what)?;
+        if rec_id != 0 || cg.links.first().copied().unwrap_or(0) != 0 {
+            return Err(r.err(format!(
+                "{what}: unsorted (several channel groups, record ids): sort the file first \
+                 (asammdf: MDF(...).save() sorts)"
+            )));
+        }
+        if cg.data.len() < 32 {
+            return Err(r.err(format!("{what}: channel group block too short")));
+        }
+        let cycles = u64::from_le_bytes(cg.data[8..16].try_into().unwrap_or_default());
+        let flags = u16::from_le_bytes([cg.data[16], cg.data[17]]);
+        if flags & 1 != 0 {
+            return Err(r.err(format!(
+                "{what}: a variable-length (VLSD) channel group is not supported"
+            )));
+        }
+        let data_bytes = u32_at(cg.data, 24) as usize;
+        let inval_bytes = u32_at(cg.data, 28) as usize;
+        let record = data_bytes + inval_bytes;
+        let topic = match r.text(cg.links[2], &what)? {
+            Some(t) if !t.is_empty() => {
+                if t.starts_with('/') {
+                    t
+                } else {
+                    format!("/{t}")
+                }
+            }
+            _ => format!("/group{gi}"),
+        };
+        let mut specs = Vec::new();
+        let mut cn_at = cg.links.get(1).copied().unwrap_or(0);
+        while cn_at != 0 {
+            let cn = r.expect(cn_at, b"CN", &format!("{what}, a channel"))?;
+            let name = r
+                .text(cn.links[2], &format!("{what}, a channel name"))?
+                .unwrap_or_default();
+            let cw = format!("{what}, channel `{name}`");
+            if cn.data.len() < 24 || cn.links.len() < 8 {
+                return Err(r.err(format!("{cw}: channel block too short")));
+            }
+            let (cn_type, data_type, bit_offset) = (cn.data[0], cn.data[2], cn.data[3]);
+            let byte_offset = u32_at(cn.data, 4) as usize;
+            let bit_count = u32_at(cn.data, 8);
+            let cn_flags = u32_at(cn.data, 12);
+            let inval_pos = u32_at(cn.data, 16);
+            if cn_type != 0 && cn_type != 2 && cn_type != 3 {
+                return Err(r.err(format!(
+                    "{cw}: channel type {cn_type} (only fixed-length and master channels)"
+                )));
+            }
+            let ok_type = match data_type {
+                4 => bit_count == 32 || bit_count == 64,
+                0 | 2 => matches!(bit_count, 8 | 16 | 32 | 64),
+                _ => false,
+            };
+            if !ok_type || bit_offset != 0 {
+                return Err(r.err(format!(
+                    "{cw}: data type {data_type} with {bit_count} bits at bit offset {bit_offset} \
+                     is not supported (little-endian byte-aligned integers and floats only)"
+                )));
+            }
+            let bytes = bit_count as usize / 8;
+            if byte_offset + bytes > data_bytes {
+                return Err(r.err(format!(
+                    "{cw}: bytes {byte_offset}..{} outside the {data_bytes}-byte record",
+                    byte_offset + bytes
+                )));
+            }
+            let mut unit = r.text(cn.links[6], &format!("{cw}, its unit"))?;
+            let mut linear = (0.0, 1.0);
+            if cn.links[4] != 0 {
+                let cc = r.expect(cn.links[4], b"CC", &format!("{cw}, its conversion"))?;
+                let cc_type = cc.data.first().copied().unwrap_or(255);
+                let vals = if cc.data.len() >= 24 {
+                    u16::from_le_bytes([cc.data[6], cc.data[7]]) as usize
+                } else {
+                    0
+                };
+                match cc_type {
+                    0 => {}
+                    1 if vals >= 2 && cc.data.len() >= 24 + 16 => {
+                        linear = (f64_at(cc.data, 24), f64_at(cc.data, 32));
+                    }
+                    t => {
+                        return Err(r.err(format!(
+                            "{cw}: conversion type {t} is not supported (identity and linear only)"
+                        )))
+                    }
+                }
+                if unit.as_deref().is_none_or(str::is_empty) {
+                    unit = r.text(cc.links.get(1).copied().unwrap_or(0), &cw)?;
+                }
+            }
+            specs.push(ChannelSpec {
+                name,
+                unit: unit.filter(|u| !u.is_empty()),
+                master: cn_type == 2 || cn_type == 3,
+                data_type,
+                byte_offset,
+                bytes,
+                linear,
+                inval_bit: (cn_flags & 0x2 != 0 && inval_bytes > 0).then_some(inval_pos),
+            });
+            cn_at = cn.links[0];
+        }
+        let data = r.data(dg.links.get(2).copied().unwrap_or(0), &what)?;
+        let need = record as u64 * cycles;
+        if record == 0 || (data.len() as u64) < need {
+            return Err(r.err(format!(
+                "{what} ({topic}): {cycles} records of {record} bytes need {need} bytes of data, \
+                 the file has {} (truncated?)",
+                data.len()
+            )));
+        }
+        let Some(mi) = specs.iter().position(|s| s.master) else {
+            return Err(r.err(format!("{what} ({topic}): no master (time) channel")));
+        };
+        let mut t = Vec::with_capacity(cycles as usize);
+        let mut values: Vec<Vec<f64>> = vec![Vec::with_capacity(cycles as usize); specs.len() - 1];
+        for rec in data.chunks_exact(record).take(cycles as usize) {
+            t.push(specs[mi].value(rec, data_bytes));
+            for (col, s) in specs
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != mi)
+                .map(|(_, s)| s)
+                .enumerate()
+            {
+                values[col].push(s.value(rec, data_bytes));
+            }
+        }
+        let mut fields = Vec::new();
+        for s in specs
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != mi)
+            .map(|(_, s)| s)
+        {
+            if let Some(u) = &s.unit {
+                metadata.insert(format!("unit:{topic}.{}", s.name), u.clone());
+            }
+            fields.push(s.name.clone());
+        }
+        topics.push(Series {
+            topic,
+            fields,
+            t,
+            values,
+        });
+        dg_at = dg.links[0];
+        gi += 1;
+        if gi > 100_000 {
+            return Err(r.err("a data-group chain that loops".into()));
+        }
+    }
+    Ok(LogData {
+        path: path.to_path_buf(),
+        format: Format::Mdf4,
+        metadata,
+        topics,
+    })
+}
+
+// ----- finding θ_mot, M_tb, M_mot --------------------------------------------
+
+/// The signals `sbw identify` and `sbw replay` look for, with their topic
+/// and SI unit.
+pub const SBW_SIGNALS: [(&str, &str, &str); 3] = [
+    ("/measurement", "theta_mot", "rad"),
+    ("/measurement", "m_tb", "Nm"),
+    ("/command", "m_mot", "Nm"),
+];
+
+/// One entry of a channel map: which channel of the file is an sbw signal,
+/// and how to turn it into SI units (`si = factor · value + offset`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapEntry {
+    /// The sbw signal: `theta_mot`, `m_tb` or `m_mot`.
+    pub signal: String,
+    /// The channel's name in the file (as ControlDesk or CANape name it).
+    pub name: String,
+    /// The unit the file must give the channel (`None`: not checked).
+    pub unit: Option<String>,
+    /// Scale factor to SI.
+    pub factor: f64,
+    /// Offset in SI units.
+    pub offset: f64,
+}
+
+/// A channel map: the file it came from (for errors) and its entries.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ChannelMap {
+    /// The map file.
+    pub path: PathBuf,
+    /// Its entries.
+    pub entries: Vec<MapEntry>,
+}
+
+fn is_si(unit: &str, si: &str) -> bool {
+    let u: String = unit.chars().filter(|c| !c.is_whitespace()).collect();
+    match si {
+        "Nm" => matches!(u.as_str(), "Nm" | "N·m" | "N*m" | "N.m" | "Nm."),
+        other => u == other,
+    }
+}
+
+/// Make the sbw signals of [`SBW_SIGNALS`] available as
+/// `/measurement.theta_mot`, `/measurement.m_tb`, `/command.m_mot` in an
+/// MDF4 log read with [`read_mdf4_bytes`]: by the `map`'s names and
+/// scaling, or, without a map, by sbw's names (`theta_mot`,
+/// `measurement.theta_mot`, `/measurement.theta_mot`, …, in any group).
+///
+/// Errors, naming the file and the channel: a map entry whose channel is
+/// not in the file (listing what is), a name found in several groups, a
+/// unit other than the map's (or, without a map, other than the SI unit),
+/// and, without a map, a recognised channel without a unit (rad and deg
+/// cannot be told apart). A signal that is simply absent is left to the
+/// caller's missing-channel error.
+pub fn resolve_sbw_signals(log: &mut LogData, map: Option<&ChannelMap>) -> Result<(), ReadError> {
+    let err = |message: String| ReadError::Mdf4 {
+        path: log.path.clone(),
+        message,
+    };
+    if let Some(m) = map {
+        for e in &m.entries {
+            if !SBW_SIGNALS.iter().any(|(_, f, _)| *f == e.signal) {
+                return Err(err(format!(
+                    "channel map {}: `{}` is not an sbw signal (theta_mot, m_tb, m_mot)",
+                    m.path.display(),
+                    e.signal
+                )));
+            }
+        }
+    }
+    for (topic, field, si) in SBW_SIGNALS {
+        let entry = map.and_then(|m| m.entries.iter().find(|e| e.signal == field));
+        let bare = topic.trim_start_matches('/');
+        let candidates: Vec<String> = match entry {
+            Some(e) => vec![e.name.clone()],
+            None => vec![
+                field.to_string(),
+                format!("{bare}.{field}"),
+                format!("{topic}.{field}"),
+                format!("{topic}/{field}"),
+            ],
+        };
+        let mut found = Vec::new();
+        for (si_, s) in log.topics.iter().enumerate() {
+            for (fi, f) in s.fields.iter().enumerate() {
+                if candidates.iter().any(|c| c == f) {
+                    found.push((si_, fi));
+                }
+            }
+        }
+        let (si_, fi) = match (found.as_slice(), entry) {
+            ([one], _) => *one,
+            ([], Some(e)) => {
+                let available: Vec<String> = log
+                    .topics
+                    .iter()
+                    .flat_map(|s| s.fields.iter().cloned())
+                    .collect();
+                return Err(err(format!(
+                    "channel map {}: {field} is channel `{}`, which the file does not have (it has: {})",
+                    map.map(|m| m.path.display().to_string()).unwrap_or_default(),
+                    e.name,
+                    available.join(", ")
+                )));
+            }
+            ([], None) => continue,
+            (many, _) => {
+                let groups: Vec<String> = many
+                    .iter()
+                    .map(|(s, f)| {
+                        format!("{} in {}", log.topics[*s].fields[*f], log.topics[*s].topic)
+                    })
+                    .collect();
+                return Err(err(format!(
+                    "{field}: several channels match ({}): name one in a channel map",
+                    groups.join(", ")
+                )));
+            }
+        };
+        let src = &log.topics[si_];
+        let name = src.fields[fi].clone();
+        let unit = log
+            .metadata
+            .get(&format!("unit:{}.{name}", src.topic))
+            .cloned();
+        let (factor, offset) = entry.map_or((1.0, 0.0), |e| (e.factor, e.offset));
+        match (entry.and_then(|e| e.unit.as_deref()), unit.as_deref()) {
+            (Some(want), Some(got)) if want.trim() != got.trim() => {
+                return Err(err(format!(
+                    "channel `{name}` ({field}) has unit `{got}`, the channel map says `{want}`"
+                )))
+            }
+            (Some(_), _) => {}
+            (None, None) if entry.is_none() => {
+                return Err(err(format!(
+                    "channel `{name}` ({field}) has no unit: give it one ({si}) or map it in a \
+                     channel map with its unit and scaling"
+                )))
+            }
+            (None, Some(got)) if entry.is_none() && !is_si(got, si) => {
+                return Err(err(format!(
+                    "channel `{name}` ({field}) has unit `{got}`, not {si}: map it in a channel \
+                     map with its scaling"
+                )))
+            }
+            _ => {}
+        }
+        if src.topic == topic && name == field {
+            continue;
+        }
+        let t = src.t.clone();
+        let v: Vec<f64> = src.values[fi].iter().map(|x| factor * x + offset).collect();
+        match log.topics.iter_mut().find(|s| s.topic == topic) {
+            Some(dst) if dst.t == t => {
+                dst.fields.push(field.to_string());
+                dst.values.push(v);
+            }
+            Some(_) => {
+                return Err(err(format!(
+                    "channel `{name}` ({field}) is sampled at other times than the other \
+                     {topic} channels"
+                )))
+            }
+            None => log.topics.push(Series {
+                topic: topic.to_string(),
+                fields: vec![field.to_string()],
+                t,
+                values: vec![v],
+            }),
+        }
+        log.metadata
+            .insert(format!("unit:{topic}.{field}"), si.to_string());
+    }
+    Ok(())
+}
