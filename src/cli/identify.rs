@@ -74,7 +74,8 @@ pub struct IdentifyArgs {
     /// Which of the paper's tests the log holds.
     #[arg(long, value_enum)]
     pub test: TestArg,
-    /// The log: MCAP (from `sbw simulate --out x.mcap` or a rig run) or CSV.
+    /// The log: MCAP (from `sbw simulate --out x.mcap` or a rig run), CSV,
+    /// or MDF4 (`.mf4`: sbw's, asammdf's, ControlDesk's, CANape's).
     #[arg(long, value_name = "FILE")]
     pub log: PathBuf,
     /// Print JSON: j_mot, b_mot, j_mot_ci, b_mot_ci, bins_used, …
@@ -105,6 +106,82 @@ pub struct IdentifyArgs {
     /// Built-in preset instead of the log's parameters.
     #[arg(long)]
     pub preset: Option<String>,
+    /// Channel map (TOML) of an MDF4 log: which of its channels are
+    /// theta_mot, m_tb, m_mot, in which unit and with which scaling to SI
+    /// (see `sbw::can::log::mdf4`; README "bring your rig's data").
+    #[arg(long, value_name = "FILE.toml")]
+    pub channel_map: Option<PathBuf>,
+}
+
+/// Read a channel-map TOML: one table per sbw signal,
+///
+/// ```toml
+/// [theta_mot]
+/// name = "Model Root/Plant/theta_mot"   # the channel in the MDF4 file
+/// unit = "deg"                          # the file must say this unit
+/// factor = 0.017453292519943295         # SI = factor * value + offset
+/// offset = 0.0
+/// ```
+pub fn load_channel_map(path: &Path) -> Result<sbw::can::log::mdf4::ChannelMap, Error> {
+    use sbw::can::log::mdf4::{ChannelMap, MapEntry, SBW_SIGNALS};
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read channel map: {e}", path.display()))?;
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e| format!("{}: not TOML: {e}", path.display()))?;
+    let mut entries = Vec::new();
+    for (signal, v) in &table {
+        if !SBW_SIGNALS.iter().any(|(_, f, _)| f == signal) {
+            return Err(format!(
+                "{}: `[{signal}]` is not an sbw signal (theta_mot, m_tb, m_mot)",
+                path.display()
+            )
+            .into());
+        }
+        let t = v
+            .as_table()
+            .ok_or_else(|| format!("{}: `{signal}` must be a table", path.display()))?;
+        for k in t.keys() {
+            if !matches!(k.as_str(), "name" | "unit" | "factor" | "offset") {
+                return Err(format!(
+                    "{}: [{signal}] `{k}`: known keys are name, unit, factor, offset",
+                    path.display()
+                )
+                .into());
+            }
+        }
+        let num = |k: &str, default: f64| -> Result<f64, Error> {
+            match t.get(k) {
+                None => Ok(default),
+                Some(x) => x
+                    .as_float()
+                    .or_else(|| x.as_integer().map(|i| i as f64))
+                    .filter(|f| f.is_finite())
+                    .ok_or_else(|| {
+                        format!("{}: [{signal}] {k} must be a finite number", path.display()).into()
+                    }),
+            }
+        };
+        let name = t
+            .get("name")
+            .and_then(|n| n.as_str())
+            .ok_or_else(|| format!("{}: [{signal}] needs `name = \"…\"`", path.display()))?;
+        let factor = num("factor", 1.0)?;
+        if factor == 0.0 {
+            return Err(format!("{}: [{signal}] factor 0", path.display()).into());
+        }
+        entries.push(MapEntry {
+            signal: signal.clone(),
+            name: name.to_string(),
+            unit: t.get("unit").and_then(|u| u.as_str()).map(str::to_string),
+            factor,
+            offset: num("offset", 0.0)?,
+        });
+    }
+    Ok(ChannelMap {
+        path: path.to_path_buf(),
+        entries,
+    })
 }
 
 /// The metadata key naming the control law of a run.
@@ -415,7 +492,8 @@ fn retune(p: Params) -> Result<Params, Error> {
 
 /// Run `sbw identify`.
 pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
-    let log = read::read(&a.log)?;
+    let map = a.channel_map.as_deref().map(load_channel_map).transpose()?;
+    let log = read::read_with_map(&a.log, map.as_ref())?;
     let kind = TestKind::from(a.test);
     let notes = check_test(kind, &log)?;
     let params = parameters(a, &log)?;

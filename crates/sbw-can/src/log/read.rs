@@ -252,6 +252,16 @@ impl std::error::Error for ReadError {
 /// M_mot found by sbw's names: [`super::mdf4::resolve_sbw_signals`]), CSV
 /// when its name ends in `.csv`, otherwise [`ReadError::NotMcap`].
 pub fn read(path: impl AsRef<Path>) -> Result<LogData, ReadError> {
+    read_with_map(path, None)
+}
+
+/// [`read`], an MDF4 log's signals found through a channel map
+/// ([`super::mdf4::resolve_sbw_signals`]); a map given for a log of
+/// another format is an error (its channels are sbw's own).
+pub fn read_with_map(
+    path: impl AsRef<Path>,
+    map: Option<&super::mdf4::ChannelMap>,
+) -> Result<LogData, ReadError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
         path: path.to_path_buf(),
@@ -266,8 +276,16 @@ pub fn read(path: impl AsRef<Path>) -> Result<LogData, ReadError> {
             .is_some_and(|e| e.eq_ignore_ascii_case("mf4"))
     {
         let mut log = super::mdf4::read_mdf4_bytes(path, &bytes)?;
-        super::mdf4::resolve_sbw_signals(&mut log, None)?;
+        super::mdf4::resolve_sbw_signals(&mut log, map)?;
         Ok(log)
+    } else if let Some(m) = map {
+        Err(ReadError::Mdf4 {
+            path: path.to_path_buf(),
+            message: format!(
+                "the channel map {} applies to MDF4 logs; this log is not one",
+                m.path.display()
+            ),
+        })
     } else if path.extension().and_then(|e| e.to_str()) == Some("csv") {
         let text = String::from_utf8(bytes).map_err(|e| ReadError::Csv {
             path: path.to_path_buf(),
