@@ -34,7 +34,8 @@ use super::Error;
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
     /// The bus log to decode: `candump -L` (`.log`), Vector ASC (`.asc`)
-    /// or Vector BLF (`.blf`).
+    /// or Vector BLF (`.blf`); or an MDF4 measurement (`.mf4`), whose
+    /// signals are summarised.
     pub file: PathBuf,
     /// The drive protocol on the bus.
     #[arg(
@@ -59,6 +60,88 @@ pub struct ReplayArgs {
     /// conversion, e.g. a CANalyzer BLF to candump for can-utils.
     #[arg(long, value_name = "FILE.{log,asc,blf}")]
     pub frames: Option<PathBuf>,
+    /// Channel map (TOML) of an MDF4 file's theta_mot, m_tb, m_mot (as
+    /// for `sbw identify --channel-map`).
+    #[arg(long, value_name = "FILE.toml")]
+    pub channel_map: Option<PathBuf>,
+}
+
+/// `sbw replay FILE.mf4`: an MDF4 measurement holds signals, not frames:
+/// summarise every channel group (samples, span, each channel's unit and
+/// range) and, with `--out`, write the rows `t,line,id,message,signal,value`
+/// (`line`: the sample's index from 1 in its group, `id` empty, `message`:
+/// the group's topic).
+fn replay_mdf4(args: &ReplayArgs) -> Result<(), Error> {
+    if args.frames.is_some() {
+        return Err(format!(
+            "{}: an MDF4 file holds signals: --frames applies to bus logs",
+            args.file.display()
+        )
+        .into());
+    }
+    let map = args
+        .channel_map
+        .as_deref()
+        .map(super::identify::load_channel_map)
+        .transpose()?;
+    let log = sbw::can::log::read::read_with_map(&args.file, map.as_ref())?;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{}: MDF4, {} channel groups",
+        args.file.display(),
+        log.topics.len()
+    )?;
+    let mut rows = 0u64;
+    let mut csv = match &args.out {
+        Some(p) => {
+            let f = File::create(p).map_err(|e| format!("{}: cannot create: {e}", p.display()))?;
+            let mut w = BufWriter::new(f);
+            writeln!(w, "t,line,id,message,signal,value")?;
+            Some((p.as_path(), w))
+        }
+        None => None,
+    };
+    for s in &log.topics {
+        let span = match (s.t.first(), s.t.last()) {
+            (Some(a), Some(b)) => format!("{a:.6} .. {b:.6} s"),
+            _ => "empty".to_string(),
+        };
+        writeln!(out, "{}: {} samples, {span}", s.topic, s.t.len())?;
+        for (name, v) in s.fields.iter().zip(&s.values) {
+            let unit = log
+                .metadata
+                .get(&format!("unit:{}.{name}", s.topic))
+                .map_or("(no unit)", String::as_str);
+            let finite = v.iter().filter(|x| x.is_finite());
+            let lo = finite.clone().fold(f64::INFINITY, |a, &b| a.min(b));
+            let hi = finite.fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            let nan = v.iter().filter(|x| !x.is_finite()).count();
+            writeln!(
+                out,
+                "  {name:<32} {unit:<10} min {lo:.6e}  max {hi:.6e}  non-finite {nan}"
+            )?;
+        }
+        if let Some((path, w)) = &mut csv {
+            let t0 = log
+                .topics
+                .iter()
+                .filter_map(|s| s.t.first())
+                .fold(f64::INFINITY, |a, &b| a.min(b));
+            for (i, t) in s.t.iter().enumerate() {
+                for (name, v) in s.fields.iter().zip(&s.values) {
+                    writeln!(w, "{:.6},{},,{},{name},{:?}", t - t0, i + 1, s.topic, v[i])
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    rows += 1;
+                }
+            }
+        }
+    }
+    if let Some((path, mut w)) = csv {
+        w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
+        writeln!(out, "wrote {rows} signal rows to {}", path.display())?;
+    }
+    Ok(())
 }
 
 /// One decoded message: its name and (signal, value) pairs.
@@ -248,6 +331,17 @@ fn secs(d: Duration) -> String {
 
 /// Run `sbw replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), Error> {
+    if args
+        .file
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mf4"))
+    {
+        return replay_mdf4(args);
+    }
+    if args.channel_map.is_some() {
+        return Err("--channel-map applies to MDF4 (.mf4) files".into());
+    }
     let node_raw = match (args.motor, args.node_id) {
         (DriveKind::SensoWheel, Some(_)) => {
             return Err("--node-id applies to --motor odrive only".into())

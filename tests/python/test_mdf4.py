@@ -190,3 +190,19 @@ def test_bad_files_are_errors(id_csv: tuple[Path, dict[str, np.ndarray]], tmp_pa
         compression=2,
     )
     fails(packed, "compressed data")
+
+
+def test_replay_lists_mdf4_signals_through_a_map(id_csv: tuple[Path, dict[str, np.ndarray]], tmp_path: Path) -> None:
+    _, c = id_csv
+    t = c["t"]
+    path = tmp_path / "cd.mf4"
+    write_asammdf(path, [Signal(np.degrees(c["measurement.theta_mot"]), t, name="Plant/theta", unit="deg")])
+    cmap = tmp_path / "map.toml"
+    cmap.write_text('[theta_mot]\nname = "Plant/theta"\nunit = "deg"\nfactor = 0.017453292519943295\n')
+    out = tmp_path / "rows.csv"
+    res = sbw("replay", str(path), "--channel-map", str(cmap), "--out", str(out))
+    assert "/measurement: 20000 samples" in res.stdout and "theta_mot" in res.stdout, res.stdout
+    with open(out, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["message"] == "/measurement" and r["signal"] == "theta_mot"]
+    got = np.array([float(r["value"]) for r in rows])
+    np.testing.assert_allclose(got, c["measurement.theta_mot"], rtol=1e-12, atol=1e-15)

@@ -853,8 +853,18 @@ pub fn resolve_sbw_signals(log: &mut LogData, map: Option<&ChannelMap>) -> Resul
         if src.topic == topic && name == field {
             continue;
         }
-        let t = src.t.clone();
         let v: Vec<f64> = src.values[fi].iter().map(|x| factor * x + offset).collect();
+        if src.topic == topic {
+            // sbw's own `measurement.theta_mot` in `/measurement`: renamed
+            // in place rather than listed twice.
+            let dst = &mut log.topics[si_];
+            dst.fields[fi] = field.to_string();
+            dst.values[fi] = v;
+            log.metadata
+                .insert(format!("unit:{topic}.{field}"), si.to_string());
+            continue;
+        }
+        let t = src.t.clone();
         match log.topics.iter_mut().find(|s| s.topic == topic) {
             Some(dst) if dst.t == t => {
                 dst.fields.push(field.to_string());
