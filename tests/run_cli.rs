@@ -161,6 +161,10 @@ fn bad_arguments_and_missing_interfaces_are_clear_errors() {
             "logs to .mcap",
         ),
         (
+            vec!["run", "--canlog", "x.trc", "--duration", "1"],
+            "x.trc: --canlog writes .log (candump), .asc or .blf (Vector)",
+        ),
+        (
             vec!["run", "--bus", "socketcan:sbwnope0", "--duration", "1"],
             "socketcan:sbwnope0: cannot open",
         ),
