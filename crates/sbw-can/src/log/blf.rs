@@ -97,6 +97,10 @@ const NO_COMPRESSION: u16 = 0;
 const ZLIB_DEFLATE: u16 = 2;
 /// What the writer puts in one container before compressing it.
 pub const MAX_CONTAINER: usize = 128 * 1024;
+/// The largest uncompressed container the reader accepts (Vector's tools
+/// and python-can write 128 KiB; a larger declaration is damage, and would
+/// otherwise let a corrupt file decompress gigabytes).
+pub const MAX_UNCOMPRESSED: usize = 64 * 1024 * 1024;
 
 /// What was wrong.
 #[derive(Debug)]
@@ -180,7 +184,7 @@ impl fmt::Display for ErrorKind {
             ErrorKind::Zlib(e) => write!(f, "corrupt zlib data in a container: {e}"),
             ErrorKind::UncompressedSize { declared, found } => write!(
                 f,
-                "container declares {declared} uncompressed bytes, holds {found}"
+                "container declares {declared} uncompressed bytes (at most {MAX_UNCOMPRESSED} read), holds {found}"
             ),
             ErrorKind::Dlc(d) => write!(f, "CAN frame DLC {d} above 8: classic CAN only"),
             ErrorKind::Id(id) => write!(f, "CAN id {id:#X} out of range"),
@@ -609,9 +613,15 @@ impl<R: Read> BlfReader<R> {
                 size,
             }));
         }
-        let mut body = vec![0u8; size as usize - BASE_HEADER];
-        let got = read_full(&mut self.input, &mut body).map_err(|e| at(ErrorKind::Io(e)))?;
-        if got < body.len() {
+        // Read through `take`, not into a buffer of the declared size: a
+        // corrupt size must not allocate gigabytes before the file ends.
+        let want = u64::from(size) - BASE_HEADER as u64;
+        let mut body = Vec::new();
+        let got = (&mut self.input)
+            .take(want)
+            .read_to_end(&mut body)
+            .map_err(|e| at(ErrorKind::Io(e)))?;
+        if (got as u64) < want {
             return Err(at(ErrorKind::Truncated {
                 what: if kind == LOG_CONTAINER {
                     "a log container"
@@ -646,6 +656,9 @@ impl<R: Read> BlfReader<R> {
         }
         let method = u16_at(&body, 0);
         let declared = u32_at(&body, 8);
+        if declared as usize > MAX_UNCOMPRESSED {
+            return Err(at(ErrorKind::UncompressedSize { declared, found: 0 }));
+        }
         let data = &body[CONTAINER_HEADER..];
         let before = self.pending.len();
         match method {
@@ -944,6 +957,29 @@ mod tests {
         // Not BLF at all.
         let e = BlfReader::new(&b"(1.0) can0 123#00\n"[..]).err().unwrap();
         assert!(e.to_string().contains("not a Vector BLF file"), "{e}");
+    }
+
+    #[test]
+    fn damaged_files_never_panic() {
+        // Every byte of a small file flipped in turn, and every cut: an
+        // error or frames, never a panic or a runaway allocation.
+        let bytes = write(&frames()[..40], None);
+        for i in 0..bytes.len() {
+            for x in [0x01u8, 0x80, 0xFF] {
+                let mut b = bytes.clone();
+                b[i] ^= x;
+                if let Ok(r) = BlfReader::new(&b[..]) {
+                    for _ in r.take(100) {}
+                }
+            }
+            if let Ok(r) = BlfReader::new(&bytes[..i]) {
+                assert!(
+                    i < FILE_HEADER_SIZE + 32
+                        || r.take(100).any(|e| e.is_err())
+                        || i == bytes.len()
+                );
+            }
+        }
     }
 
     #[test]

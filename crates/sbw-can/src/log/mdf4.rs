@@ -333,7 +333,8 @@ impl<'a> Reader<'a> {
         let len = u64::from_le_bytes(h[8..16].try_into().unwrap_or_default());
         let n = u64::from_le_bytes(h[16..24].try_into().unwrap_or_default());
         let end = at.checked_add(len);
-        if end.is_none_or(|e| e > self.b.len() as u64) || len < 24 + 8 * n.min(1 << 20) {
+        let min = n.checked_mul(8).and_then(|l| l.checked_add(24));
+        if end.is_none_or(|e| e > self.b.len() as u64) || min.is_none_or(|m| len < m) {
             return Err(self.err(format!(
                 "{what} ##{} at byte offset {at}: declares {len} bytes, the file has {} after it \
                  (truncated?)",
@@ -558,6 +559,9 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
         let data_bytes = u32_at(cg.data, 24) as usize;
         let inval_bytes = u32_at(cg.data, 28) as usize;
         let record = data_bytes + inval_bytes;
+        if cg.links.len() < 6 || dg.links.len() < 4 {
+            return Err(r.err(format!("{what}: a DG or CG block with too few links")));
+        }
         let topic = match r.text(cg.links[2], &what)? {
             Some(t) if !t.is_empty() => {
                 if t.starts_with('/') {
@@ -571,7 +575,13 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
         let mut specs = Vec::new();
         let mut cn_at = cg.links.get(1).copied().unwrap_or(0);
         while cn_at != 0 {
+            if specs.len() > 65_536 {
+                return Err(r.err(format!("{what}: a channel chain that loops")));
+            }
             let cn = r.expect(cn_at, b"CN", &format!("{what}, a channel"))?;
+            if cn.links.len() < 8 || cn.data.len() < 24 {
+                return Err(r.err(format!("{what}: a channel block too short")));
+            }
             let name = r
                 .text(cn.links[2], &format!("{what}, a channel name"))?
                 .unwrap_or_default();
@@ -645,7 +655,7 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
             cn_at = cn.links[0];
         }
         let data = r.data(dg.links.get(2).copied().unwrap_or(0), &what)?;
-        let need = record as u64 * cycles;
+        let need = (record as u64).saturating_mul(cycles);
         if record == 0 || (data.len() as u64) < need {
             return Err(r.err(format!(
                 "{what} ({topic}): {cycles} records of {record} bytes need {need} bytes of data, \
@@ -887,4 +897,61 @@ pub fn resolve_sbw_signals(log: &mut LogData, map: Option<&ChannelMap>) -> Resul
             .insert(format!("unit:{topic}.{field}"), si.to_string());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_file(name: &str) -> (PathBuf, Vec<u8>) {
+        let dir = std::env::temp_dir().join(format!("sbw-mdf4-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        const CH: [Channel; 2] = [
+            Channel::new("/measurement", &["theta_mot", "m_tb"]),
+            Channel::new("/command", &["m_mot"]),
+        ];
+        let mut log = Mdf4Log::create(&path, &CH, &[("controller", "none".into())]).unwrap();
+        for k in 0..50 {
+            let t = f64::from(k) * 1e-3;
+            log.write(t, 0, &[t.sin(), f64::NAN]).unwrap();
+            log.write(t, 1, &[-t]).unwrap();
+        }
+        log.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        (path, bytes)
+    }
+
+    #[test]
+    fn writes_and_reads_back() {
+        let (path, bytes) = sample_file("back.mf4");
+        let mut log = read_mdf4_bytes(&path, &bytes).unwrap();
+        assert_eq!(
+            log.metadata.get("controller").map(String::as_str),
+            Some("none")
+        );
+        let s = log.topic("/measurement").unwrap();
+        assert_eq!(s.t.len(), 50);
+        assert_eq!(s.values[0][7], (7e-3f64).sin());
+        assert!(s.values[1][3].is_nan());
+        log.metadata
+            .insert("unit:/command.command.m_mot".into(), "Nm".into());
+        resolve_sbw_signals(&mut log, None).unwrap();
+        assert_eq!(log.signal("/command", "m_mot").unwrap().1[2], -2e-3);
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn damaged_files_never_panic() {
+        let (path, bytes) = sample_file("damaged.mf4");
+        for i in 0..bytes.len() {
+            for x in [0x01u8, 0x80, 0xFF] {
+                let mut b = bytes.clone();
+                b[i] ^= x;
+                let _ = read_mdf4_bytes(&path, &b);
+            }
+            assert!(read_mdf4_bytes(&path, &bytes[..i]).is_err(), "cut at {i}");
+        }
+        std::fs::remove_file(&path).unwrap();
+    }
 }
