@@ -16,6 +16,11 @@
 //! whose metadata say another test ran is refused. `--params`/`--preset`
 //! replace the log's parameters.
 //!
+//! An MDF4 log (`.mf4`: sbw's, asammdf's, ControlDesk's, CANape's) has its
+//! θ_mot, M_tb, M_mot found by sbw's names in rad / Nm, or through
+//! `--channel-map` ([`load_channel_map`]: the file's channel names, their
+//! units and the scaling to SI); see `sbw::can::log::mdf4`.
+//!
 //! `--retune` puts the identified `J_mot`, `b_mot` into the parameters,
 //! tunes both controllers to the paper's targets ([`retune`]) and prints
 //! the margins/bandwidth table of `sbw analyze` for them.

@@ -71,6 +71,7 @@ def assert_same_frames(
     for i, (x, y) in enumerate(zip(a, b)):
         assert key(x, remote_dlc) == key(y, remote_dlc), f"frame {i}: {x} != {y}"
         worst = max(worst, abs((x.timestamp - a0) - (y.timestamp - b0)))
+    print(f"{len(a)} frames equal, largest time difference {worst:.3g} s")
     assert worst <= TIME_TOL, f"largest time difference {worst} s"
 
 
@@ -161,6 +162,7 @@ def test_python_can_files_decode_like_candump(
     for i, (a, b) in enumerate(zip(rows, ref_rows)):
         assert a[1:] == b[1:], f"row {i}: {a} != {b}"
         worst = max(worst, abs(float(a[0]) - float(b[0])))
+    print(f"{fmt}: summary equal, {len(rows)} decoded signal rows equal, largest t difference {worst:.3g} s")
     assert worst <= TIME_TOL
     # And frame for frame: sbw's conversion to candump, read by python-can,
     # is what python-can wrote as candump (whose writer drops a remote
@@ -185,6 +187,7 @@ def test_round_trips_are_exact(pc_files: dict[str, Path], fmt: str, tmp_path: Pa
     for i, (x, y) in enumerate(zip(a, b)):
         assert key(x) == key(y) and x.timestamp == y.timestamp, f"frame {i}: {x} != {y}"
         assert x.channel == y.channel
+    print(f"{fmt}: round trip of {len(a)} frames exact")
     # And a second pass through sbw changes nothing.
     out2 = tmp_path / f"again2.{ext}"
     sbw("replay", str(out), "--frames", str(out2))
