@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod demo;
 pub mod identify;
+pub mod live;
 pub mod log;
 pub mod params;
 pub mod preflight;

@@ -108,6 +108,12 @@ pub struct RunArgs {
     /// CANalyzer / CANoe); all three are read by `sbw replay`.
     #[arg(long, alias = "candump", value_name = "FILE.{log,asc,blf}")]
     canlog: Option<PathBuf>,
+    /// Serve the loop's channels live over the Foxglove WebSocket protocol
+    /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app).
+    /// The loop never waits for it: records reach it through the logger's
+    /// ring (drops counted and reported).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::live::DEFAULT_ADDR)]
+    live: Option<String>,
     /// Flush the logs (close the MCAP chunk) every N ms of wall-clock
     /// time: a run killed with `kill -9` loses at most the last interval
     /// (`sbw log recover` repairs the file).
@@ -618,8 +624,9 @@ fn logger(
     meta: &[(&str, String)],
     flush: Duration,
     fsync: bool,
+    tap: Option<sbw::can::log::thread::RecordTap>,
 ) -> Result<Option<(sbw::can::log::thread::LogSender, Logger)>, Error> {
-    if out.is_none() && canlog.is_none() {
+    if out.is_none() && canlog.is_none() && tap.is_none() {
         return Ok(None);
     }
     if let Some(path) = out {
@@ -642,6 +649,9 @@ fn logger(
     }
     for (k, v) in meta {
         cfg = cfg.metadata(k, v.clone());
+    }
+    if let Some(tap) = tap {
+        cfg = cfg.tap(tap);
     }
     let (tx, lg) = Logger::spawn(cfg)?;
     Ok(Some((tx, lg)))
@@ -699,12 +709,24 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         BusSpec::Virtual => "vcan-virtual".to_string(),
         BusSpec::SocketCan(i) => i.clone(),
     };
+    let live = match &args.live {
+        Some(addr) => {
+            let (live, tap) = super::live::start(addr, &channels())?;
+            println!(
+                "live: serving the loop's channels on ws://{} (foxglove.sdk.v1)",
+                live.addr
+            );
+            Some((live, tap))
+        }
+        None => None,
+    };
     let mut log = logger(
         args.out.as_deref(),
         args.canlog.as_deref().map(|p| (p, iface.as_str())),
         &meta,
         flush,
         args.fsync,
+        live.as_ref().map(|(_, tap)| tap.clone()),
     )?;
     let mut st = RunStats::default();
     // The drive's measured command-to-effect latency (`sbw_can::latency`).
@@ -865,6 +887,14 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 .map(|p| p.display().to_string())
                 .unwrap_or_default()
         );
+    }
+    if let Some((live, _)) = live {
+        println!(
+            "live: {} messages published on ws://{} (ring drops are in the log line above)",
+            live.published(),
+            live.addr
+        );
+        live.stop();
     }
     Ok(())
 }

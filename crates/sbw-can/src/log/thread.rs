@@ -105,6 +105,19 @@ pub enum Record {
     },
 }
 
+/// A function the logger thread hands every record to, after writing it
+/// (a live view's publisher). It runs on the logger thread, never on the
+/// loop's: it may allocate, and if it is slow the ring fills and the loop
+/// drops and counts records rather than waiting.
+#[derive(Clone)]
+pub struct RecordTap(pub Arc<dyn Fn(&Record) + Send + Sync>);
+
+impl fmt::Debug for RecordTap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("RecordTap")
+    }
+}
+
 /// What to log where.
 #[derive(Clone, Debug)]
 pub struct LoggerConfig {
@@ -133,6 +146,8 @@ pub struct LoggerConfig {
     /// `fsync` the MCAP / CSV log at every flush (default off; see the
     /// module docs; the candump file is flushed, not synced).
     pub fsync: bool,
+    /// Every record also goes to this tap (see [`RecordTap`]).
+    pub tap: Option<RecordTap>,
 }
 
 impl LoggerConfig {
@@ -155,6 +170,7 @@ impl LoggerConfig {
             wall_clock_origin: None,
             flush_interval: Some(Self::DEFAULT_FLUSH_INTERVAL),
             fsync: false,
+            tap: None,
         }
     }
 
@@ -162,6 +178,13 @@ impl LoggerConfig {
     #[must_use]
     pub fn flush_interval(mut self, every: Option<Duration>) -> Self {
         self.flush_interval = every;
+        self
+    }
+
+    /// Hand every record to `tap` on the logger thread as well.
+    #[must_use]
+    pub fn tap(mut self, tap: RecordTap) -> Self {
+        self.tap = Some(tap);
         self
     }
 
@@ -395,6 +418,7 @@ struct Sink {
     log: Option<Log>,
     canlog: Option<CanLogWriter>,
     signal_base: usize,
+    tap: Option<RecordTap>,
     last_t: Duration,
     stats: LoggerStats,
     frame_values: [f64; 12],
@@ -412,6 +436,9 @@ impl Sink {
             t
         };
         self.last_t = t;
+        if let Some(tap) = &self.tap {
+            (tap.0)(r);
+        }
         match r {
             Record::Frame {
                 direction, frame, ..
@@ -544,6 +571,7 @@ impl Logger {
             log,
             canlog,
             signal_base: FRAME_CHANNELS.len(),
+            tap: config.tap.clone(),
             last_t: Duration::ZERO,
             stats: LoggerStats::default(),
             frame_values: [0.0; 12],
