@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod demo;
 pub mod identify;
+#[cfg(feature = "live")]
 pub mod live;
 pub mod log;
 pub mod params;

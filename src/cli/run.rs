@@ -112,6 +112,7 @@ pub struct RunArgs {
     /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app).
     /// The loop never waits for it: records reach it through the logger's
     /// ring (drops counted and reported).
+    #[cfg(feature = "live")]
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::live::DEFAULT_ADDR)]
     live: Option<String>,
     /// Flush the logs (close the MCAP chunk) every N ms of wall-clock
@@ -709,6 +710,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         BusSpec::Virtual => "vcan-virtual".to_string(),
         BusSpec::SocketCan(i) => i.clone(),
     };
+    #[cfg(feature = "live")]
     let live = match &args.live {
         Some(addr) => {
             let (live, tap) = super::live::start(addr, &channels())?;
@@ -720,6 +722,8 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         }
         None => None,
     };
+    #[cfg(not(feature = "live"))]
+    let live: Option<((), sbw::can::log::thread::RecordTap)> = None;
     let mut log = logger(
         args.out.as_deref(),
         args.canlog.as_deref().map(|p| (p, iface.as_str())),
@@ -888,6 +892,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 .unwrap_or_default()
         );
     }
+    #[cfg(feature = "live")]
     if let Some((live, _)) = live {
         println!(
             "live: {} messages published on ws://{} (ring drops are in the log line above)",

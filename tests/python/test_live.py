@@ -13,7 +13,6 @@ import re
 import socket
 import struct
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -126,4 +125,3 @@ def test_a_stalled_client_does_not_disturb_the_loop() -> None:
     # missed, plus 2).
     assert m1 <= m0 + 2, (base_out, out)
     assert "0 dropped (ring full)" in out, out
-    time.sleep(0)
