@@ -26,6 +26,13 @@
 //! unchanged. With [`LoggerConfig::fsync`] each flush also waits for the
 //! disk (survives a power cut, costs milliseconds per flush).
 //!
+//! # Live view
+//!
+//! A [`RecordTap`] ([`LoggerConfig::tap`]) gets every record on the logger
+//! thread after it is written: `sbw run --live` publishes them over the
+//! Foxglove WebSocket protocol there, so a live view adds nothing to the
+//! loop's side (a slow view fills the ring, which drops and counts).
+//!
 //! # Topics
 //!
 //! | topic | fields |
