@@ -1,17 +1,21 @@
-//! `sbw replay FILE`: decode a `candump -L` log with the same codecs the
-//! runtime uses, summarise it, and optionally write the decoded signals.
+//! `sbw replay FILE`: decode a bus log (`candump -L` `.log`, Vector
+//! `.asc` or `.blf`, by extension: [`sbw::can::log::canlog`]) with the
+//! same codecs the runtime uses, summarise it, and optionally write the
+//! decoded signals.
 //!
 //! Every frame is accounted for: decoded, a decode error (counted per id,
-//! the first one quoted with its line), an unknown id (counted and listed),
-//! or a bus error frame. A line that is not candump syntax stops the replay
-//! with its line number: a log that cannot be read completely is not
-//! summarised as if it were.
+//! the first one quoted with its line or byte offset), an unknown id
+//! (counted and listed), or a bus error frame; records that are not CAN
+//! frames (ASC statistics, BLF markers) are counted as skipped. A line or
+//! object that cannot be read stops the replay with its line number or
+//! byte offset: a log that cannot be read completely is not summarised as
+//! if it were.
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Write};
+use std::io::{BufWriter, Write};
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, SystemTime};
 
 use clap::Args;
 use sbw::can::codec::odrive::{self, NodeId};
@@ -19,7 +23,8 @@ use sbw::can::codec::sensowheel::{self, Mode};
 use sbw::can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
 use sbw::can::driver::DriveKind;
 use sbw::can::e2e::E2eStatus;
-use sbw::can::log::candump::{CandumpReader, Payload};
+use sbw::can::log::candump::Payload;
+use sbw::can::log::canlog::{CanLogReader, CanLogWriter, Position};
 use sbw::can::{CanFrame, DecodeError};
 
 use super::run::motor_parser;
@@ -28,7 +33,9 @@ use super::Error;
 /// Arguments of `sbw replay`.
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// The `candump -L` log to decode.
+    /// The bus log to decode: `candump -L` (`.log`), Vector ASC (`.asc`)
+    /// or Vector BLF (`.blf`); or an MDF4 measurement (`.mf4`), whose
+    /// signals are summarised.
     pub file: PathBuf,
     /// The drive protocol on the bus.
     #[arg(
@@ -44,9 +51,97 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub node_id: Option<u8>,
     /// Write the decoded signals as CSV rows `t,line,id,message,signal,value`
-    /// (t in seconds from the first frame; SI units).
+    /// (t in seconds from the first frame; SI units; `line` is the line of
+    /// a text log, the frame's index from 1 in a BLF file).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write every frame read (and every error frame) to a bus log in
+    /// the format of its extension: `.log`, `.asc` or `.blf`; a
+    /// conversion, e.g. a CANalyzer BLF to candump for can-utils.
+    #[arg(long, value_name = "FILE.{log,asc,blf}")]
+    pub frames: Option<PathBuf>,
+    /// Channel map (TOML) of an MDF4 file's theta_mot, m_tb, m_mot (as
+    /// for `sbw identify --channel-map`).
+    #[arg(long, value_name = "FILE.toml")]
+    pub channel_map: Option<PathBuf>,
+}
+
+/// `sbw replay FILE.mf4`: an MDF4 measurement holds signals, not frames:
+/// summarise every channel group (samples, span, each channel's unit and
+/// range) and, with `--out`, write the rows `t,line,id,message,signal,value`
+/// (`line`: the sample's index from 1 in its group, `id` empty, `message`:
+/// the group's topic).
+fn replay_mdf4(args: &ReplayArgs) -> Result<(), Error> {
+    if args.frames.is_some() {
+        return Err(format!(
+            "{}: an MDF4 file holds signals: --frames applies to bus logs",
+            args.file.display()
+        )
+        .into());
+    }
+    let map = args
+        .channel_map
+        .as_deref()
+        .map(super::identify::load_channel_map)
+        .transpose()?;
+    let log = sbw::can::log::read::read_with_map(&args.file, map.as_ref())?;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{}: MDF4, {} channel groups",
+        args.file.display(),
+        log.topics.len()
+    )?;
+    let mut rows = 0u64;
+    let mut csv = match &args.out {
+        Some(p) => {
+            let f = File::create(p).map_err(|e| format!("{}: cannot create: {e}", p.display()))?;
+            let mut w = BufWriter::new(f);
+            writeln!(w, "t,line,id,message,signal,value")?;
+            Some((p.as_path(), w))
+        }
+        None => None,
+    };
+    for s in &log.topics {
+        let span = match (s.t.first(), s.t.last()) {
+            (Some(a), Some(b)) => format!("{a:.6} .. {b:.6} s"),
+            _ => "empty".to_string(),
+        };
+        writeln!(out, "{}: {} samples, {span}", s.topic, s.t.len())?;
+        for (name, v) in s.fields.iter().zip(&s.values) {
+            let unit = log
+                .metadata
+                .get(&format!("unit:{}.{name}", s.topic))
+                .map_or("(no unit)", String::as_str);
+            let finite = v.iter().filter(|x| x.is_finite());
+            let lo = finite.clone().fold(f64::INFINITY, |a, &b| a.min(b));
+            let hi = finite.fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            let nan = v.iter().filter(|x| !x.is_finite()).count();
+            writeln!(
+                out,
+                "  {name:<32} {unit:<10} min {lo:.6e}  max {hi:.6e}  non-finite {nan}"
+            )?;
+        }
+        if let Some((path, w)) = &mut csv {
+            let t0 = log
+                .topics
+                .iter()
+                .filter_map(|s| s.t.first())
+                .fold(f64::INFINITY, |a, &b| a.min(b));
+            for (i, t) in s.t.iter().enumerate() {
+                for (name, v) in s.fields.iter().zip(&s.values) {
+                    writeln!(w, "{:.6},{},,{},{name},{:?}", t - t0, i + 1, s.topic, v[i])
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    rows += 1;
+                }
+            }
+        }
+    }
+    if let Some((path, mut w)) = csv {
+        w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
+        writeln!(out, "wrote {rows} signal rows to {}", path.display())?;
+    }
+    Ok(())
 }
 
 /// One decoded message: its name and (signal, value) pairs.
@@ -219,7 +314,7 @@ struct IdStats {
     message: Option<&'static str>,
     frames: u64,
     errors: u64,
-    first_error: Option<(usize, String)>,
+    first_error: Option<(Position, String)>,
 }
 
 fn id_text(f: &CanFrame) -> String {
@@ -236,6 +331,17 @@ fn secs(d: Duration) -> String {
 
 /// Run `sbw replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), Error> {
+    if args
+        .file
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mf4"))
+    {
+        return replay_mdf4(args);
+    }
+    if args.channel_map.is_some() {
+        return Err("--channel-map applies to MDF4 (.mf4) files".into());
+    }
     let node_raw = match (args.motor, args.node_id) {
         (DriveKind::SensoWheel, Some(_)) => {
             return Err("--node-id applies to --motor odrive only".into())
@@ -244,8 +350,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     };
     let node = NodeId::new(node_raw)
         .ok_or_else(|| format!("--node-id {node_raw} outside 0..={}", NodeId::MAX))?;
-    let input =
-        File::open(&args.file).map_err(|e| format!("{}: cannot open: {e}", args.file.display()))?;
+    let mut input = CanLogReader::open(&args.file).map_err(|e| e.to_string())?;
     let sensor_cfg = TorqueSensorConfig::DEFAULT;
     let mut decoder = Decoder {
         motor: args.motor,
@@ -270,8 +375,42 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     let mut ifaces: BTreeMap<String, u64> = BTreeMap::new();
     let (mut frames, mut error_frames, mut decode_errors, mut rows) = (0u64, 0u64, 0u64, 0u64);
     let mut span: Option<(Duration, Duration)> = None;
-    for item in CandumpReader::new(BufReader::new(input)) {
-        let (line, entry) = item.map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let mut frames_out: Option<(CanLogWriter, Duration)> = None;
+    let mut index = 0usize;
+    for item in input.by_ref() {
+        let (pos, entry) = item.map_err(|e| e.to_string())?;
+        index += 1;
+        if let Some(path) = &args.frames {
+            if frames_out.is_none() {
+                // A log of wall-clock times (after 1990) keeps its date as
+                // the written log's origin; any other counts from 0.
+                let origin = if entry.time >= Duration::from_secs(631_152_000) {
+                    entry.time
+                } else {
+                    Duration::ZERO
+                };
+                let wall = (origin > Duration::ZERO).then(|| SystemTime::UNIX_EPOCH + origin);
+                let iface = if entry.iface.chars().all(|c| c.is_ascii_digit()) {
+                    // A Vector channel (1-based) as a SocketCAN name.
+                    format!(
+                        "can{}",
+                        entry.iface.parse::<u32>().unwrap_or(1).saturating_sub(1)
+                    )
+                } else {
+                    entry.iface.clone()
+                };
+                let w = CanLogWriter::create(path, &iface, wall).map_err(|e| e.to_string())?;
+                frames_out = Some((w, origin));
+            }
+            if let Some((w, origin)) = &mut frames_out {
+                w.write_entry(entry.time.saturating_sub(*origin), &entry)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        let line = match pos {
+            Position::Line(l) => l,
+            Position::Offset(_) => index,
+        };
         *ifaces.entry(entry.iface.clone()).or_default() += 1;
         let t = entry.time;
         span = Some(match span {
@@ -315,11 +454,25 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
                 decode_errors += 1;
                 stats.errors += 1;
                 if stats.first_error.is_none() {
-                    stats.first_error = Some((line, msg));
+                    stats.first_error = Some((pos, msg));
                 }
             }
         }
     }
+    let frames_written = match (frames_out, &args.frames) {
+        (Some((w, _)), _) => {
+            w.finish().map_err(|e| e.to_string())?;
+            Some(index)
+        }
+        (None, Some(path)) => {
+            // No frames: still an (empty) log, so that a pipeline finds it.
+            CanLogWriter::create(path, "can0", None)
+                .and_then(CanLogWriter::finish)
+                .map_err(|e| e.to_string())?;
+            Some(0)
+        }
+        (None, None) => None,
+    };
     if let Some((path, mut w)) = csv.take() {
         w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
     }
@@ -340,6 +493,18 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
             ifaces.join(", ")
         )?,
         None => writeln!(out, "{}: no frames", args.file.display())?,
+    }
+    let (skipped, first_skipped) = input.skipped();
+    if skipped > 0 {
+        write!(
+            out,
+            "{skipped} {} records that are not CAN frames skipped",
+            input.format().name()
+        )?;
+        if let Some(at) = first_skipped {
+            write!(out, " (first at {at})")?;
+        }
+        writeln!(out)?;
     }
     if !by_id.is_empty() {
         writeln!(
@@ -369,8 +534,8 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
             "{idt:<10}  {name:<34}  {:>8}  {:>6}",
             s.frames, s.errors
         )?;
-        if let Some((line, msg)) = &s.first_error {
-            write!(out, "  first at line {line}: {msg}")?;
+        if let Some((pos, msg)) = &s.first_error {
+            write!(out, "  first at {pos}: {msg}")?;
         }
         writeln!(out)?;
     }
@@ -391,6 +556,9 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     }
     if let Some(p) = &args.out {
         writeln!(out, "wrote {rows} signal rows to {}", p.display())?;
+    }
+    if let (Some(p), Some(n)) = (&args.frames, frames_written) {
+        writeln!(out, "wrote {n} frames to {}", p.display())?;
     }
     Ok(())
 }

@@ -98,14 +98,23 @@ pub struct RunArgs {
     /// Run time [s].
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     duration: f64,
-    /// Log file (`.mcap`): the signals and the raw frames (`/can/rx`,
+    /// Log file (`.mcap`, or `.mf4` for ASAM MDF 4, written at the end of
+    /// the run, not crash-safe): the signals and the raw frames (`/can/rx`,
     /// `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Also write the raw frames as a `candump -L` text log (readable by
-    /// `sbw replay`).
-    #[arg(long)]
-    candump: Option<PathBuf>,
+    /// Also write the raw frames as a bus log, in the format of the
+    /// extension: `.log` (`candump -L`), `.asc` or `.blf` (Vector
+    /// CANalyzer / CANoe); all three are read by `sbw replay`.
+    #[arg(long, alias = "candump", value_name = "FILE.{log,asc,blf}")]
+    canlog: Option<PathBuf>,
+    /// Serve the loop's channels live over the Foxglove WebSocket protocol
+    /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app).
+    /// The loop never waits for it: records reach it through the logger's
+    /// ring (drops counted and reported).
+    #[cfg(feature = "live")]
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::live::DEFAULT_ADDR)]
+    live: Option<String>,
     /// Flush the logs (close the MCAP chunk) every N ms of wall-clock
     /// time: a run killed with `kill -9` loses at most the last interval
     /// (`sbw log recover` repairs the file).
@@ -570,7 +579,7 @@ fn log_sample(tx: &mut sbw::can::log::thread::LogSender, at: Duration, s: &Sampl
 }
 
 /// Hand the period's raw frames to the logger (`/can/tx`, `/can/rx`,
-/// candump), or just forget them; returns how many did not fit the tap.
+/// the bus log), or just forget them; returns how many did not fit the tap.
 fn log_frames<B: CanBus>(
     tap: &mut Tap<B, TAP_FRAMES>,
     tx: Option<&mut sbw::can::log::thread::LogSender>,
@@ -612,17 +621,21 @@ pub fn flush_interval(ms: f64) -> Result<Duration, Error> {
 
 fn logger(
     out: Option<&Path>,
-    candump: Option<(&Path, &str)>,
+    canlog: Option<(&Path, &str)>,
     meta: &[(&str, String)],
     flush: Duration,
     fsync: bool,
+    tap: Option<sbw::can::log::thread::RecordTap>,
 ) -> Result<Option<(sbw::can::log::thread::LogSender, Logger)>, Error> {
-    if out.is_none() && candump.is_none() {
+    if out.is_none() && canlog.is_none() && tap.is_none() {
         return Ok(None);
     }
     if let Some(path) = out {
-        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
-            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        if !matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("mcap" | "mf4")
+        ) {
+            return Err(format!("{}: `sbw run` logs to .mcap or .mf4", path.display()).into());
         }
     }
     let chans = channels();
@@ -632,11 +645,14 @@ fn logger(
     if let Some(path) = out {
         cfg = cfg.mcap(path);
     }
-    if let Some((path, iface)) = candump {
-        cfg = cfg.candump(path, iface);
+    if let Some((path, iface)) = canlog {
+        cfg = cfg.canlog(path, iface);
     }
     for (k, v) in meta {
         cfg = cfg.metadata(k, v.clone());
+    }
+    if let Some(tap) = tap {
+        cfg = cfg.tap(tap);
     }
     let (tx, lg) = Logger::spawn(cfg)?;
     Ok(Some((tx, lg)))
@@ -660,8 +676,20 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         node(args.node_id)?;
     }
     if let Some(path) = &args.out {
-        if path.extension().and_then(|e| e.to_str()) != Some("mcap") {
-            return Err(format!("{}: `sbw run` logs to .mcap", path.display()).into());
+        if !matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("mcap" | "mf4")
+        ) {
+            return Err(format!("{}: `sbw run` logs to .mcap or .mf4", path.display()).into());
+        }
+    }
+    if let Some(path) = &args.canlog {
+        if sbw::can::log::canlog::CanLogFormat::from_path(path).is_none() {
+            return Err(format!(
+                "{}: --canlog writes .log (candump), .asc or .blf (Vector)",
+                path.display()
+            )
+            .into());
         }
     }
     let verdict = safety::check(&p, kind, &args.preflight)?;
@@ -682,12 +710,27 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         BusSpec::Virtual => "vcan-virtual".to_string(),
         BusSpec::SocketCan(i) => i.clone(),
     };
+    #[cfg(feature = "live")]
+    let live = match &args.live {
+        Some(addr) => {
+            let (live, tap) = super::live::start(addr, &channels())?;
+            println!(
+                "live: serving the loop's channels on ws://{} (foxglove.sdk.v1)",
+                live.addr
+            );
+            Some((live, tap))
+        }
+        None => None,
+    };
+    #[cfg(not(feature = "live"))]
+    let live: Option<((), sbw::can::log::thread::RecordTap)> = None;
     let mut log = logger(
         args.out.as_deref(),
-        args.candump.as_deref().map(|p| (p, iface.as_str())),
+        args.canlog.as_deref().map(|p| (p, iface.as_str())),
         &meta,
         flush,
         args.fsync,
+        live.as_ref().map(|(_, tap)| tap.clone()),
     )?;
     let mut st = RunStats::default();
     // The drive's measured command-to-effect latency (`sbw_can::latency`).
@@ -848,6 +891,15 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 .map(|p| p.display().to_string())
                 .unwrap_or_default()
         );
+    }
+    #[cfg(feature = "live")]
+    if let Some((live, _)) = live {
+        println!(
+            "live: {} messages published on ws://{} (ring drops are in the log line above)",
+            live.published(),
+            live.addr
+        );
+        live.stop();
     }
     Ok(())
 }

@@ -1,7 +1,8 @@
 //! Logging off the loop thread: the loop pushes fixed-size [`Record`]s
 //! into a preallocated [`ring`]; a logger thread drains them
-//! into an MCAP (or CSV) [`Log`] and, optionally, a
-//! `candump -L` file.
+//! into an MCAP (or CSV) [`Log`] and, optionally, a bus log of the
+//! frames: `candump -L`, Vector ASC or Vector BLF by its extension
+//! ([`canlog`](crate::log::canlog)).
 //!
 //! The loop's side, [`LogSender`], never blocks and never allocates: a
 //! full ring drops the record and counts it, and a signal with the wrong
@@ -25,6 +26,13 @@
 //! unchanged. With [`LoggerConfig::fsync`] each flush also waits for the
 //! disk (survives a power cut, costs milliseconds per flush).
 //!
+//! # Live view
+//!
+//! A [`RecordTap`] ([`LoggerConfig::tap`]) gets every record on the logger
+//! thread after it is written: `sbw run --live` publishes them over the
+//! Foxglove WebSocket protocol there, so a live view adds nothing to the
+//! loop's side (a slow view fills the ring, which drops and counts).
+//!
 //! # Topics
 //!
 //! | topic | fields |
@@ -33,8 +41,9 @@
 //! | each declared signal channel | its own fields |
 //!
 //! Frames are numbers like everything else in [`log`](crate::log), so
-//! Foxglove plots a byte or an id directly; the candump file keeps the
-//! same frames in the text form can-utils reads.
+//! Foxglove plots a byte or an id directly; the bus log keeps the same
+//! frames in the form can-utils (`.log`) or Vector's tools (`.asc`,
+//! `.blf`) read.
 //!
 //! ```no_run
 //! use std::time::Duration;
@@ -53,15 +62,14 @@
 //! ```
 
 use core::fmt;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
-use crate::log::candump::{CandumpWriter, Direction};
+use crate::log::candump::Direction;
+use crate::log::canlog::{CanLogError, CanLogWriter};
 use crate::log::ring::{self, Consumer, Producer};
 use crate::log::{Channel, Log, LogError, LogOptions};
 use crate::CanFrame;
@@ -104,6 +112,19 @@ pub enum Record {
     },
 }
 
+/// A function the logger thread hands every record to, after writing it
+/// (a live view's publisher). It runs on the logger thread, never on the
+/// loop's: it may allocate, and if it is slow the ring fills and the loop
+/// drops and counts records rather than waiting.
+#[derive(Clone)]
+pub struct RecordTap(pub Arc<dyn Fn(&Record) + Send + Sync>);
+
+impl fmt::Debug for RecordTap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("RecordTap")
+    }
+}
+
 /// What to log where.
 #[derive(Clone, Debug)]
 pub struct LoggerConfig {
@@ -111,7 +132,9 @@ pub struct LoggerConfig {
     pub signals: Vec<Channel>,
     /// MCAP (`.mcap`) or CSV (`.csv`) log of frames and signals.
     pub log: Option<PathBuf>,
-    /// `candump -L` file of the frames, and its interface name.
+    /// Bus log of the frames (`.log` candump, `.asc`, `.blf`), and its
+    /// interface name (candump's label; ASC and BLF take the Vector
+    /// channel from its trailing number, `can0` → 1).
     pub candump: Option<(PathBuf, String)>,
     /// Metadata for the MCAP `sbw` record.
     pub metadata: Vec<(String, String)>,
@@ -130,6 +153,8 @@ pub struct LoggerConfig {
     /// `fsync` the MCAP / CSV log at every flush (default off; see the
     /// module docs; the candump file is flushed, not synced).
     pub fsync: bool,
+    /// Every record also goes to this tap (see [`RecordTap`]).
+    pub tap: Option<RecordTap>,
 }
 
 impl LoggerConfig {
@@ -152,6 +177,7 @@ impl LoggerConfig {
             wall_clock_origin: None,
             flush_interval: Some(Self::DEFAULT_FLUSH_INTERVAL),
             fsync: false,
+            tap: None,
         }
     }
 
@@ -159,6 +185,13 @@ impl LoggerConfig {
     #[must_use]
     pub fn flush_interval(mut self, every: Option<Duration>) -> Self {
         self.flush_interval = every;
+        self
+    }
+
+    /// Hand every record to `tap` on the logger thread as well.
+    #[must_use]
+    pub fn tap(mut self, tap: RecordTap) -> Self {
+        self.tap = Some(tap);
         self
     }
 
@@ -176,11 +209,19 @@ impl LoggerConfig {
         self
     }
 
-    /// Also write the frames as a `candump -L` file labelled `iface`.
+    /// Also write the frames as a bus log labelled `iface`, in the format
+    /// of the extension: `.log` (candump), `.asc` or `.blf` (Vector).
     #[must_use]
-    pub fn candump(mut self, path: impl AsRef<Path>, iface: &str) -> Self {
+    pub fn canlog(mut self, path: impl AsRef<Path>, iface: &str) -> Self {
         self.candump = Some((path.as_ref().to_path_buf(), iface.to_string()));
         self
+    }
+
+    /// [`canlog`](Self::canlog), under its older name (a `.log` path is a
+    /// candump file).
+    #[must_use]
+    pub fn candump(self, path: impl AsRef<Path>, iface: &str) -> Self {
+        self.canlog(path, iface)
     }
 
     /// The ring capacity.
@@ -214,13 +255,10 @@ pub enum LoggerError {
     TooWide(&'static str),
     /// The MCAP / CSV log failed.
     Log(LogError),
-    /// The candump file failed.
-    Candump {
-        /// The file.
-        path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
-    },
+    /// The bus log failed.
+    CanLog(CanLogError),
+    /// The logger thread could not be started.
+    Spawn(std::io::Error),
     /// The logger thread panicked.
     Panicked,
 }
@@ -233,9 +271,8 @@ impl fmt::Display for LoggerError {
                 "log channel {topic}: more than {MAX_SIGNAL_VALUES} fields (or more than 255 channels)"
             ),
             LoggerError::Log(e) => write!(f, "{e}"),
-            LoggerError::Candump { path, source } => {
-                write!(f, "{}: cannot write candump log: {source}", path.display())
-            }
+            LoggerError::CanLog(e) => write!(f, "bus log: {e}"),
+            LoggerError::Spawn(e) => write!(f, "cannot start the logger thread: {e}"),
             LoggerError::Panicked => f.write_str("the logger thread panicked"),
         }
     }
@@ -245,7 +282,8 @@ impl std::error::Error for LoggerError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             LoggerError::Log(e) => Some(e),
-            LoggerError::Candump { source, .. } => Some(source),
+            LoggerError::CanLog(e) => Some(e),
+            LoggerError::Spawn(e) => Some(e),
             _ => None,
         }
     }
@@ -385,9 +423,9 @@ pub struct Logger {
 
 struct Sink {
     log: Option<Log>,
-    candump: Option<(PathBuf, CandumpWriter<BufWriter<File>>)>,
-    origin: Duration,
+    canlog: Option<CanLogWriter>,
     signal_base: usize,
+    tap: Option<RecordTap>,
     last_t: Duration,
     stats: LoggerStats,
     frame_values: [f64; 12],
@@ -405,6 +443,9 @@ impl Sink {
             t
         };
         self.last_t = t;
+        if let Some(tap) = &self.tap {
+            (tap.0)(r);
+        }
         match r {
             Record::Frame {
                 direction, frame, ..
@@ -430,12 +471,9 @@ impl Sink {
                     }
                     log.write(t.as_secs_f64(), channel, &self.frame_values)?;
                 }
-                if let Some((path, w)) = &mut self.candump {
-                    w.write(self.origin + t, frame, Some(*direction))
-                        .map_err(|source| LoggerError::Candump {
-                            path: path.clone(),
-                            source,
-                        })?;
+                if let Some(w) = &mut self.canlog {
+                    w.write(t, frame, Some(*direction))
+                        .map_err(LoggerError::CanLog)?;
                 }
             }
             Record::Signal {
@@ -463,11 +501,8 @@ impl Sink {
         if let Some(log) = &mut self.log {
             log.flush()?;
         }
-        if let Some((path, w)) = &mut self.candump {
-            w.flush().map_err(|source| LoggerError::Candump {
-                path: path.clone(),
-                source,
-            })?;
+        if let Some(w) = &mut self.canlog {
+            w.flush().map_err(LoggerError::CanLog)?;
         }
         let took = start.elapsed();
         self.stats.flushes += 1;
@@ -484,9 +519,8 @@ impl Sink {
             }
             log.finish()?;
         }
-        if let Some((path, w)) = self.candump {
-            w.finish()
-                .map_err(|source| LoggerError::Candump { path, source })?;
+        if let Some(w) = self.canlog {
+            w.finish().map_err(LoggerError::CanLog)?;
         }
         Ok(self.stats)
     }
@@ -533,31 +567,18 @@ impl Logger {
             Some(p) => Some(Log::create_with(p, &channels, &meta, options)?),
             None => None,
         };
-        let candump = match &config.candump {
-            Some((path, iface)) => {
-                let file = File::create(path).map_err(|source| LoggerError::Candump {
-                    path: path.clone(),
-                    source,
-                })?;
-                let w = CandumpWriter::new(BufWriter::new(file), iface).map_err(|source| {
-                    LoggerError::Candump {
-                        path: path.clone(),
-                        source,
-                    }
-                })?;
-                Some((path.clone(), w))
-            }
+        let canlog = match &config.candump {
+            Some((path, iface)) => Some(
+                CanLogWriter::create(path, iface, config.wall_clock_origin)
+                    .map_err(LoggerError::CanLog)?,
+            ),
             None => None,
         };
-        let origin = config
-            .wall_clock_origin
-            .and_then(|o| o.duration_since(SystemTime::UNIX_EPOCH).ok())
-            .unwrap_or_default();
         let mut sink = Sink {
             log,
-            candump,
-            origin,
+            canlog,
             signal_base: FRAME_CHANNELS.len(),
+            tap: config.tap.clone(),
             last_t: Duration::ZERO,
             stats: LoggerStats::default(),
             frame_values: [0.0; 12],
@@ -606,10 +627,7 @@ impl Logger {
                 sink.stats.dropped = consumer.dropped();
                 result.and_then(|()| sink.finish(&end))
             })
-            .map_err(|source| LoggerError::Candump {
-                path: PathBuf::from("(logger thread)"),
-                source,
-            })?;
+            .map_err(LoggerError::Spawn)?;
         Ok((
             LogSender {
                 ring: producer,
