@@ -98,9 +98,9 @@ pub struct RunArgs {
     /// Run time [s].
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     duration: f64,
-    /// Log file (`.mcap`, or `.mf4` for ASAM MDF 4, written at the end of
-    /// the run, not crash-safe): the signals and the raw frames (`/can/rx`,
-    /// `/can/tx`).
+    /// Log file (`.mcap`, or `.mf4` for ASAM MDF 4; both flushed every
+    /// `--flush-interval-ms`, so a killed run keeps all but its last
+    /// interval): the signals and the raw frames (`/can/rx`, `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the raw frames as a bus log, in the format of the

@@ -167,3 +167,47 @@ def test_recover_refuses_what_is_not_mcap(tmp_path: Path) -> None:
         res = subprocess.run([SBW, "log", "recover", str(p)], capture_output=True, text=True)
         assert res.returncode == 1 and says in res.stderr and "panicked" not in res.stderr, res.stderr
         assert not (tmp_path / name.replace(".mcap", ".recovered.mcap")).exists()
+
+
+def test_killed_mdf4_log_is_complete_in_asammdf_and_sbw(tmp_path: Path) -> None:
+    """The MDF4 log streams (`sbw_can::log::mdf4`: a complete file after
+    every flush): killed with SIGKILL, it needs no recovery. asammdf (the
+    reference nobody here wrote) and `sbw replay` read the same records per
+    channel group, one /measurement record per 1 ms period from 0, and at
+    most one flush interval (plus the kill's scheduling slack) is lost."""
+    from asammdf import MDF
+
+    killed = tmp_path / "killed.mf4"
+    ran = run_and_kill(killed)
+
+    m = MDF(str(killed))
+    assert m.version == "4.10"
+    by_asammdf: Counter[str] = Counter()
+    times = None
+    for gi, g in enumerate(m.groups):
+        topic = g.channel_group.acq_name
+        by_asammdf[topic] = int(g.channel_group.cycles_nr)
+        if topic == "/measurement":
+            s = m.get("measurement.theta_mot", group=gi)
+            assert len(s.samples) == by_asammdf[topic]
+            times = s.timestamps
+    m.close()
+    assert set(by_asammdf) == TOPICS
+    assert times is not None and len(times) > 0
+    # One record per period, in order, from 0 (the writer keeps f64 seconds).
+    assert max(abs(t - k * 1e-3) for k, t in enumerate(times)) <= 1e-9
+
+    res = subprocess.run([SBW, "replay", str(killed)], capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    by_sbw: Counter[str] = Counter()
+    for line in res.stdout.splitlines():
+        if " samples, " in line or line.endswith(" samples, empty"):
+            topic, rest = line.split(": ", 1)
+            by_sbw[topic] = int(rest.split()[0])
+    assert by_sbw == by_asammdf, (by_sbw, by_asammdf)
+
+    logged = len(times) * 1e-3
+    print(f"killed MDF4 after {ran:.3f} s: {len(times)} /measurement records ({logged:.3f} s) "
+          f"in asammdf and sbw; {sum(by_asammdf.values())} records in all")
+    assert logged <= ran + 0.02
+    assert ran - logged <= FLUSH_MS * 1e-3 + 0.4, (ran, logged)

@@ -18,7 +18,7 @@
 //! | `CN` | the master `t` (type 2, time, s), then one per field, `topic.field`, float64 LE; unit from the field name |
 //! | `TX` / `MD` | names, units, comments (`MD` XML: the metadata as `<e name="key">` of the header comment) |
 //! | `CC` | read: identity (0) and linear (1, `phys = a0 + a1·raw`); not written (the values are physical) |
-//! | `DT` / `DL` | records; written as one `DT` per group, read also through a `DL` list |
+//! | `DT` / `DL` | records: written as a chain of `DL` lists, one `DL` naming one `DT` per group per flush; read from a `DT` or a `DL` chain |
 //!
 //! Read as well: unsigned and signed integer channels (8, 16, 32, 64
 //! bits, little-endian, byte-aligned) and float32, the invalidation bit
@@ -27,9 +27,19 @@
 //! other conversions (tables, formulas), big-endian or bit-packed
 //! channels, a truncated file, a link outside it.
 //!
-//! The writer keeps the samples in memory and writes the file at
-//! [`Mdf4Log::finish`]: an MDF4 log is not crash-safe the way the MCAP log
-//! is (log both when a run may be killed).
+//! **Crash safety.** The writer streams: [`Mdf4Log::create`] writes the
+//! header and every channel group with no records, and each
+//! [`Mdf4Log::flush`] (the logger thread's periodic one, or
+//! [`AUTO_FLUSH_BYTES`] of pending records) appends the new records and
+//! only then links them in and raises the cycle counts. The file on disk
+//! is therefore a complete, finalised MDF4 file after every step: a run
+//! killed at any moment loses at most the records since the last flush,
+//! and needs no recovery (unlike the MCAP log, whose summary is written at
+//! the end: `sbw log recover`). The cost is one `DL` and one `DT` block
+//! header (80 bytes) per group per flush. The ASAM "unfinalised" scheme
+//! (`UnFinMF `, records appended to an open `DT` with the lengths fixed up
+//! by the reader) was not used: it leaves the repair to every reader, and
+//! readers differ in which of its flags they honour.
 //!
 //! ```no_run
 //! use sbw_can::log::{Channel, Log};
@@ -43,7 +53,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
@@ -68,15 +78,24 @@ pub fn unit_of(field: &str) -> &'static str {
 
 // ----- writing -------------------------------------------------------------
 
-/// A file being assembled: blocks appended at 8-byte aligned offsets.
+/// Blocks assembled in memory before they are appended to the file at
+/// byte offset `base`: 8-byte aligned, links are absolute file offsets.
 struct Blocks {
+    base: u64,
     buf: Vec<u8>,
 }
 
 impl Blocks {
-    /// Append a block; returns its offset. `links` are absolute offsets.
+    fn at(base: u64) -> Self {
+        Blocks {
+            base,
+            buf: Vec::new(),
+        }
+    }
+
+    /// Append a block; returns its file offset.
     fn block(&mut self, id: &[u8; 2], links: &[u64], data: &[u8]) -> u64 {
-        let at = self.buf.len() as u64;
+        let at = self.base + self.buf.len() as u64;
         let len = 24 + 8 * links.len() + data.len();
         self.buf.extend_from_slice(b"##");
         self.buf.extend_from_slice(id);
@@ -103,10 +122,22 @@ impl Blocks {
         self.block(id, &[], &d)
     }
 
+    /// Set link `link` of the block at file offset `at` (in this buffer).
     fn patch(&mut self, at: u64, link: usize, to: u64) {
-        let i = at as usize + 24 + 8 * link;
+        let i = (at - self.base) as usize + 24 + 8 * link;
         self.buf[i..i + 8].copy_from_slice(&to.to_le_bytes());
     }
+}
+
+/// The file offset of link `link` of the block at `at`.
+fn link_offset(at: u64, link: usize) -> u64 {
+    at + 24 + 8 * link as u64
+}
+
+/// The file offset of a CG block's `cg_cycle_count` (after its six links
+/// and `cg_record_id`).
+fn cycle_count_offset(cg: u64) -> u64 {
+    cg + 24 + 8 * 6 + 8
 }
 
 fn xml_escape(s: &str) -> String {
@@ -116,23 +147,60 @@ fn xml_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// An MDF4 log being written (see the module docs: in memory until
-/// [`finish`](Self::finish)).
+/// The header comment (`MD`) with the metadata as `<e name="key">`.
+fn header_comment(metadata: &[(String, String)]) -> String {
+    let mut comment = String::from("<HDcomment><TX>sbw log</TX><common_properties>");
+    for (k, v) in metadata {
+        comment.push_str(&format!(
+            "<e name=\"{}\">{}</e>",
+            xml_escape(k),
+            xml_escape(v)
+        ));
+    }
+    comment.push_str("</common_properties></HDcomment>");
+    comment
+}
+
+/// Pending records beyond this many bytes are flushed from
+/// [`Mdf4Log::write`] itself, so memory stays bounded on a run that is
+/// never flushed (`sbw simulate`).
+pub const AUTO_FLUSH_BYTES: usize = 8 << 20;
+
+/// Where a channel group's blocks are in the file.
+struct Group {
+    dg: u64,
+    cg: u64,
+    /// The last `DL` of the group's chain (0: no data yet).
+    last_dl: u64,
+    /// Records in the file (the CG's cycle count).
+    records: u64,
+    /// Data bytes in the file (the next `DL`'s `dl_offset`).
+    bytes: u64,
+    /// Records since the last flush.
+    pending: Vec<u8>,
+}
+
+/// An MDF4 log being written, streamed to the file at every
+/// [`flush`](Self::flush) (module docs: a complete, finalised MDF4 file
+/// after each one).
 pub struct Mdf4Log {
     path: PathBuf,
+    file: File,
+    /// The file's length: where the next blocks go.
+    end: u64,
+    hd: u64,
     channels: Vec<Channel>,
     metadata: Vec<(String, String)>,
-    records: Vec<Vec<u8>>,
-    counts: Vec<u64>,
+    groups: Vec<Group>,
+    pending_bytes: usize,
     last_t: f64,
-    start: SystemTime,
     fsync: bool,
 }
 
 impl Mdf4Log {
     create_with_default_options!(
-        /// Create the file (written at [`finish`](Self::finish); created
-        /// empty now so that a path that cannot be written fails here).
+        /// Create the file and write its header, file history and channel
+        /// groups (no records yet: a valid MDF4 file from here on).
         &Path
     );
 
@@ -143,63 +211,21 @@ impl Mdf4Log {
         metadata: &[(&str, String)],
         options: LogOptions,
     ) -> Result<Self, LogError> {
-        File::create(path).map_err(LogError::io(path))?;
-        Ok(Mdf4Log {
-            path: path.to_path_buf(),
-            channels: channels.to_vec(),
-            metadata: metadata
-                .iter()
-                .map(|(k, v)| ((*k).to_string(), v.clone()))
-                .collect(),
-            records: vec![Vec::new(); channels.len()],
-            counts: vec![0; channels.len()],
-            last_t: 0.0,
-            start: SystemTime::now(),
-            fsync: options.fsync,
-        })
-    }
-
-    /// Record `values` of channel `channel` at time `t` seconds.
-    pub fn write(&mut self, t: f64, channel: usize, values: &[f64]) -> Result<(), LogError> {
-        check_write(&self.channels, self.last_t, t, channel, values)?;
-        self.last_t = t;
-        let r = &mut self.records[channel];
-        r.extend_from_slice(&t.to_le_bytes());
-        for v in values {
-            r.extend_from_slice(&v.to_le_bytes());
-        }
-        self.counts[channel] += 1;
-        Ok(())
-    }
-
-    /// Add metadata (written into the header comment).
-    pub fn write_metadata(
-        &mut self,
-        _name: &str,
-        pairs: &[(String, String)],
-    ) -> Result<(), LogError> {
-        self.metadata.extend(pairs.iter().cloned());
-        Ok(())
-    }
-
-    /// Nothing reaches the file before [`finish`](Self::finish) (module docs).
-    pub fn flush(&mut self) -> Result<(), LogError> {
-        Ok(())
-    }
-
-    /// Assemble and write the file.
-    pub fn finish(self) -> Result<(), LogError> {
-        let io = LogError::io(&self.path);
-        let mut b = Blocks {
-            buf: Vec::with_capacity(4096 + self.records.iter().map(Vec::len).sum::<usize>()),
-        };
-        // ID block (64 bytes).
+        let io = LogError::io(path);
+        let mut file = File::create(path).map_err(io)?;
+        let metadata: Vec<(String, String)> = metadata
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), v.clone()))
+            .collect();
+        let mut b = Blocks::at(0);
+        // ID block (64 bytes). The identifier is the finalised `MDF     `:
+        // after every flush the file is complete (no `UnFinMF ` flags to
+        // resolve).
         b.buf.extend_from_slice(b"MDF     4.10    sbw     ");
         b.buf.extend_from_slice(&[0; 4]);
         b.buf.extend_from_slice(&410u16.to_le_bytes());
         b.buf.resize(64, 0);
-        let start_ns = self
-            .start
+        let start_ns = SystemTime::now()
             .duration_since(SystemTime::UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos() as u64);
         let mut hd_data = Vec::with_capacity(32);
@@ -208,16 +234,7 @@ impl Mdf4Log {
         hd_data.extend_from_slice(&[0; 8]);
         hd_data.extend_from_slice(&[0; 16]);
         let hd = b.block(b"HD", &[0; 6], &hd_data);
-        let mut comment = String::from("<HDcomment><TX>sbw log</TX><common_properties>");
-        for (k, v) in &self.metadata {
-            comment.push_str(&format!(
-                "<e name=\"{}\">{}</e>",
-                xml_escape(k),
-                xml_escape(v)
-            ));
-        }
-        comment.push_str("</common_properties></HDcomment>");
-        let md = b.text(b"MD", &comment);
+        let md = b.text(b"MD", &header_comment(&metadata));
         b.patch(hd, 5, md);
         let fh_md = b.text(
             b"MD",
@@ -230,8 +247,9 @@ impl Mdf4Log {
         fh_data.extend_from_slice(&[0; 8]);
         let fh = b.block(b"FH", &[0, fh_md], &fh_data);
         b.patch(hd, 1, fh);
+        let mut groups = Vec::with_capacity(channels.len());
         let mut prev_dg: Option<u64> = None;
-        for (ci, ch) in self.channels.iter().enumerate() {
+        for ch in channels {
             let dg = b.block(b"DG", &[0; 4], &[0; 8]);
             match prev_dg {
                 None => b.patch(hd, 0, dg),
@@ -240,8 +258,8 @@ impl Mdf4Log {
             prev_dg = Some(dg);
             let record = 8 * (1 + ch.fields.len()) as u32;
             let mut cg_data = Vec::with_capacity(32);
-            cg_data.extend_from_slice(&0u64.to_le_bytes());
-            cg_data.extend_from_slice(&self.counts[ci].to_le_bytes());
+            cg_data.extend_from_slice(&0u64.to_le_bytes()); // record id
+            cg_data.extend_from_slice(&0u64.to_le_bytes()); // cycle count: patched
             cg_data.extend_from_slice(&0u16.to_le_bytes());
             cg_data.extend_from_slice(&u16::from(b'.').to_le_bytes());
             cg_data.extend_from_slice(&[0; 4]);
@@ -280,14 +298,139 @@ impl Mdf4Log {
                 }
                 prev_cn = Some(cn);
             }
-            let dt = b.block(b"DT", &[], &self.records[ci]);
-            b.patch(dg, 2, dt);
+            groups.push(Group {
+                dg,
+                cg,
+                last_dl: 0,
+                records: 0,
+                bytes: 0,
+                pending: Vec::new(),
+            });
         }
-        let mut f = BufWriter::new(File::create(&self.path).map_err(io)?);
-        f.write_all(&b.buf).map_err(io)?;
-        let file = f.into_inner().map_err(|e| io(e.into_error()))?;
+        file.write_all(&b.buf).map_err(io)?;
+        let mut log = Mdf4Log {
+            path: path.to_path_buf(),
+            file,
+            end: b.buf.len() as u64,
+            hd,
+            channels: channels.to_vec(),
+            metadata,
+            groups,
+            pending_bytes: 0,
+            last_t: 0.0,
+            fsync: options.fsync,
+        };
+        log.sync()?;
+        Ok(log)
+    }
+
+    /// Record `values` of channel `channel` at time `t` seconds (kept in
+    /// memory until the next flush, or written now past
+    /// [`AUTO_FLUSH_BYTES`]).
+    pub fn write(&mut self, t: f64, channel: usize, values: &[f64]) -> Result<(), LogError> {
+        check_write(&self.channels, self.last_t, t, channel, values)?;
+        self.last_t = t;
+        let r = &mut self.groups[channel].pending;
+        r.extend_from_slice(&t.to_le_bytes());
+        for v in values {
+            r.extend_from_slice(&v.to_le_bytes());
+        }
+        self.pending_bytes += 8 * (1 + values.len());
+        if self.pending_bytes > AUTO_FLUSH_BYTES {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Add metadata: a new header comment with all of it is appended and
+    /// the header's link moved to it (the old comment stays, unlinked).
+    pub fn write_metadata(
+        &mut self,
+        _name: &str,
+        pairs: &[(String, String)],
+    ) -> Result<(), LogError> {
+        self.metadata.extend(pairs.iter().cloned());
+        let mut b = Blocks::at(self.end);
+        let md = b.text(b"MD", &header_comment(&self.metadata));
+        self.append(&b.buf)?;
+        self.put_u64(link_offset(self.hd, 5), md)?;
+        self.sync()
+    }
+
+    /// Write the records since the last flush: per channel group, one `DT`
+    /// with them and one `DL` naming it are appended, then the previous
+    /// `DL`'s next link (or the `DG`'s data link) is set to the new `DL`,
+    /// then the `CG`'s cycle count. A crash at any point leaves a complete
+    /// file: blocks appended but not yet linked are ignored by readers, and
+    /// a cycle count that lags its data reads as fewer records.
+    pub fn flush(&mut self) -> Result<(), LogError> {
+        if self.pending_bytes == 0 {
+            return Ok(());
+        }
+        for gi in 0..self.groups.len() {
+            let g = &self.groups[gi];
+            if g.pending.is_empty() {
+                continue;
+            }
+            let record = 8 * (1 + self.channels[gi].fields.len()) as u64;
+            let added = g.pending.len() as u64;
+            let mut b = Blocks::at(self.end);
+            let dt = b.block(b"DT", &[], &g.pending);
+            // dl_flags 0 (offsets listed), 3 reserved bytes, dl_count 1,
+            // dl_offset: where this DT's data starts in the group's records.
+            let mut dl_data = vec![0u8; 4];
+            dl_data.extend_from_slice(&1u32.to_le_bytes());
+            dl_data.extend_from_slice(&g.bytes.to_le_bytes());
+            let dl = b.block(b"DL", &[0, dt], &dl_data);
+            let (link, count_at) = (
+                if g.last_dl == 0 {
+                    link_offset(g.dg, 2)
+                } else {
+                    link_offset(g.last_dl, 0)
+                },
+                cycle_count_offset(g.cg),
+            );
+            self.append(&b.buf)?;
+            self.put_u64(link, dl)?;
+            let g = &mut self.groups[gi];
+            g.records += added / record;
+            g.bytes += added;
+            g.last_dl = dl;
+            g.pending.clear();
+            let records = g.records;
+            self.put_u64(count_at, records)?;
+        }
+        self.pending_bytes = 0;
+        self.sync()
+    }
+
+    /// Flush what is left.
+    pub fn finish(mut self) -> Result<(), LogError> {
+        self.flush()?;
         if self.fsync {
-            file.sync_all().map_err(io)?;
+            // `flush` synced only if it wrote; the header may be newer.
+            self.file.sync_all().map_err(LogError::io(&self.path))?;
+        }
+        Ok(())
+    }
+
+    fn append(&mut self, bytes: &[u8]) -> Result<(), LogError> {
+        let io = LogError::io(&self.path);
+        self.file.seek(SeekFrom::Start(self.end)).map_err(io)?;
+        self.file.write_all(bytes).map_err(io)?;
+        self.end += bytes.len() as u64;
+        Ok(())
+    }
+
+    fn put_u64(&mut self, at: u64, v: u64) -> Result<(), LogError> {
+        let io = LogError::io(&self.path);
+        self.file.seek(SeekFrom::Start(at)).map_err(io)?;
+        self.file.write_all(&v.to_le_bytes()).map_err(io)
+    }
+
+    fn sync(&mut self) -> Result<(), LogError> {
+        if self.fsync {
+            self.file.sync_data().map_err(LogError::io(&self.path))?;
         }
         Ok(())
     }
@@ -952,6 +1095,126 @@ mod tests {
             }
             assert!(read_mdf4_bytes(&path, &bytes[..i]).is_err(), "cut at {i}");
         }
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    /// The crash model of the streaming writer: after every flush the
+    /// file on disk (the log still open, never finished) reads back with
+    /// every record flushed so far; an append cut short and a cycle count
+    /// not yet raised (a crash inside a flush) read as the previous flush.
+    #[test]
+    fn every_flush_leaves_a_complete_file() {
+        let dir = std::env::temp_dir().join(format!("sbw-mdf4-flush-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("flushed.mf4");
+        const CH: [Channel; 2] = [
+            Channel::new("/measurement", &["theta_mot", "m_tb"]),
+            Channel::new("/command", &["m_mot"]),
+        ];
+        let mut log = Mdf4Log::create(&path, &CH, &[("bus", "virtual".into())]).unwrap();
+        let empty = std::fs::read(&path).unwrap();
+        let back = read_mdf4_bytes(&path, &empty).unwrap();
+        assert_eq!(back.topic("/measurement").unwrap().t.len(), 0);
+        let mut k = 0u32;
+        let mut previous: Option<(Vec<u8>, usize)> = None;
+        for (flush, n) in [7usize, 1, 30, 12].into_iter().enumerate() {
+            for _ in 0..n {
+                let t = f64::from(k) * 1e-3;
+                log.write(t, 0, &[t.cos(), 2.0 * t]).unwrap();
+                if k.is_multiple_of(2) {
+                    log.write(t, 1, &[-t]).unwrap();
+                }
+                k += 1;
+            }
+            if flush == 2 {
+                log.write_metadata("late", &[("latency".into(), "3 ms".into())])
+                    .unwrap();
+            }
+            log.flush().unwrap();
+            let bytes = std::fs::read(&path).unwrap();
+            let back = read_mdf4_bytes(&path, &bytes).unwrap();
+            let m = back.topic("/measurement").unwrap();
+            assert_eq!(m.t.len(), k as usize, "flush {flush}");
+            let want: Vec<f64> = (0..k).map(|j| f64::from(j) * 1e-3).collect();
+            assert_eq!(m.t, want);
+            assert_eq!(m.values[0][k as usize - 1], (f64::from(k - 1) * 1e-3).cos());
+            let c = back.topic("/command").unwrap();
+            assert_eq!(c.t.len(), k.div_ceil(2) as usize);
+            assert_eq!(
+                back.metadata.get("bus").map(String::as_str),
+                Some("virtual")
+            );
+            assert_eq!(
+                back.metadata.contains_key("latency"),
+                flush >= 2,
+                "flush {flush}"
+            );
+            // An append cut short: half of a DT block after the end.
+            let mut torn = bytes.clone();
+            torn.extend_from_slice(b"##DT\0\0\0\0");
+            torn.extend_from_slice(&4096u64.to_le_bytes());
+            torn.extend_from_slice(&[0; 13]);
+            let back = read_mdf4_bytes(&path, &torn).unwrap();
+            assert_eq!(back.topic("/measurement").unwrap().t.len(), k as usize);
+            // Linked, but the cycle counts not yet raised: the previous
+            // flush's records.
+            if let Some((_, before)) = &previous {
+                let mut lagging = bytes.clone();
+                for g in &log.groups {
+                    let at = cycle_count_offset(g.cg) as usize;
+                    let was = u64::from_le_bytes(lagging[at..at + 8].try_into().unwrap());
+                    let ch = &CH[log.groups.iter().position(|x| x.cg == g.cg).unwrap()];
+                    let lag = if ch.topic == "/measurement" {
+                        *before as u64
+                    } else {
+                        (*before as u64).div_ceil(2)
+                    };
+                    assert!(lag <= was);
+                    lagging[at..at + 8].copy_from_slice(&lag.to_le_bytes());
+                }
+                let back = read_mdf4_bytes(&path, &lagging).unwrap();
+                assert_eq!(back.topic("/measurement").unwrap().t.len(), *before);
+            }
+            previous = Some((bytes, k as usize));
+        }
+        log.finish().unwrap();
+        let done = std::fs::read(&path).unwrap();
+        assert_eq!(
+            done,
+            previous.unwrap().0,
+            "finish after a flush adds nothing"
+        );
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    /// Pending records past AUTO_FLUSH_BYTES reach the file without a flush.
+    #[test]
+    fn large_runs_flush_themselves() {
+        let dir = std::env::temp_dir().join(format!("sbw-mdf4-auto-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("auto.mf4");
+        const CH: [Channel; 1] = [Channel::new("/measurement", &["theta_mot", "m_tb"])];
+        let mut log = Mdf4Log::create(&path, &CH, &[]).unwrap();
+        let per = 24;
+        let n = AUTO_FLUSH_BYTES / per + 2;
+        for k in 0..n {
+            log.write(k as f64 * 1e-3, 0, &[1.0, 2.0]).unwrap();
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        let on_disk = read_mdf4_bytes(&path, &bytes).unwrap();
+        let m = on_disk.topic("/measurement").unwrap().t.len();
+        assert!(m > 0 && m < n, "{m} of {n} records on disk before finish");
+        log.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(
+            read_mdf4_bytes(&path, &bytes)
+                .unwrap()
+                .topic("/measurement")
+                .unwrap()
+                .t
+                .len(),
+            n
+        );
         std::fs::remove_file(&path).unwrap();
     }
 }

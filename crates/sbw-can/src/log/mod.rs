@@ -198,7 +198,7 @@ pub enum Log {
     Mcap(Box<mcap::McapLog>),
     /// CSV.
     Csv(csv::CsvLog),
-    /// ASAM MDF 4 (written at `finish`: not crash-safe, see [`mdf4`]).
+    /// ASAM MDF 4 (streamed at every flush: crash-safe, see [`mdf4`]).
     Mdf4(mdf4::Mdf4Log),
 }
 
