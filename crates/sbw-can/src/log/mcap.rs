@@ -17,6 +17,34 @@
 //! kernel writes it back (typically within 30 s on Linux); with it each
 //! flush waits for the disk (milliseconds on an SSD, far more on an SD
 //! card), on the logging thread only.
+//!
+//! # Why not the Foxglove SDK's MCAP writer
+//!
+//! `sbw run --live` serves the same channels with the `foxglove` SDK,
+//! whose `McapWriter` is a sink on the SDK's `Context`: every message
+//! logged to a channel goes to the WebSocket server and the file alike.
+//! It was evaluated as a replacement (foxglove 0.25.3) and not taken:
+//!
+//! - **Crash safety would not improve and is ours either way.** The SDK
+//!   writer is `mcap::Writer` over a `BufWriter<File>`; its `flush` closes
+//!   the chunk like ours, and `McapWriteOptions` does have
+//!   `disable_seeking`, so the same guarantee needs the same `LogFile`
+//!   wrapper (position-only `Seek`, `fsync` at flush) passed through
+//!   `McapWriter::create`. What the SDK would add is the routing, not
+//!   the file handling.
+//! - **`sbw-can` must log without the SDK.** This module is the library's,
+//!   used by firmware-adjacent and headless users who build without the
+//!   `live` feature; the SDK brings tokio and a second copy
+//!   of `mcap` (0.25, against the 0.26 the reader, [`super::guard`] and
+//!   [`super::recover`] use). Switching would split MCAP logging off
+//!   [`super::Log`] (which also writes CSV and MDF4 behind one interface)
+//!   into the binary.
+//! - **The record-length guard is on the reading side** and is unaffected
+//!   by which writer made the file.
+//!
+//! The live view therefore taps the logger thread's records
+//! ([`super::thread::RecordTap`]) and this writer stays; both see the same
+//! records, so the file and the view cannot disagree.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
