@@ -82,6 +82,8 @@ pub struct LatencyMeter {
     waiting: Option<Duration>,
     source: Option<LatencySource>,
     hist: Histogram,
+    /// The latest measured latency.
+    last: Option<Duration>,
 }
 
 impl Default for LatencyMeter {
@@ -102,6 +104,7 @@ impl LatencyMeter {
             last_seq: None,
             waiting: None,
             source: None,
+            last: None,
             // Non-zero width and count: cannot fail.
             hist: Histogram::new(Duration::from_micros(100), 100)
                 .unwrap_or_else(|_| unreachable!("valid histogram")),
@@ -136,7 +139,7 @@ impl LatencyMeter {
                     let (at, v, distinct, timed) = self.ring[idx];
                     if (v - echo).abs() <= ECHO_TOL {
                         if distinct && !timed && fb.at >= at {
-                            self.hist.record(fb.at - at);
+                            self.record(fb.at - at);
                             self.ring[idx].3 = true;
                         }
                         break;
@@ -147,11 +150,24 @@ impl LatencyMeter {
                 self.source = Some(LatencySource::FrameTiming);
                 if let Some(at) = self.waiting.take() {
                     if fb.at >= at {
-                        self.hist.record(fb.at - at);
+                        self.record(fb.at - at);
                     }
                 }
             }
         }
+    }
+
+    fn record(&mut self, d: Duration) {
+        self.hist.record(d);
+        self.last = Some(d);
+    }
+
+    /// The latest latency measured (`None`: none yet): what a per-period
+    /// record (`sbw run`'s `/latency` topic) carries; it holds between
+    /// measurements (an echo times only commands that changed).
+    #[must_use]
+    pub fn last(&self) -> Option<Duration> {
+        self.last
     }
 
     /// How the latency was measured (`None`: no feedback yet).
@@ -228,6 +244,7 @@ mod tests {
         assert_eq!(h.count(), 2);
         assert_eq!(h.max(), Duration::from_millis(2));
         assert_eq!(m.source(), Some(LatencySource::Echo));
+        assert_eq!(m.last(), Some(Duration::from_millis(2)));
         // ODrive: no torque in the feedback.
         let mut o = LatencyMeter::new();
         o.sent(Duration::from_millis(0), 1.0);
@@ -238,6 +255,8 @@ mod tests {
         assert_eq!(o.histogram().count(), 2);
         assert_eq!(o.histogram().max(), Duration::from_millis(1));
         assert_eq!(o.source(), Some(LatencySource::FrameTiming));
+        assert_eq!(o.last(), Some(Duration::from_millis(1)));
+        assert_eq!(LatencyMeter::new().last(), None);
         let s = o.summary();
         assert_eq!(s[1], ("latency_samples".to_string(), "2".to_string()));
         assert_eq!(s[4].1, "1.000");

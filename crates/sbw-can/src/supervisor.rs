@@ -163,6 +163,44 @@ pub enum TripReasonOf<Os> {
     SendFailed,
 }
 
+impl<Os> TripReasonOf<Os> {
+    /// The reason as a number for logs and the live view (`/supervisor`'s
+    /// `fault`; 0 is "no fault" there, never a reason). Stable: a new
+    /// reason gets the next free number, none is reused.
+    ///
+    /// | code | reason |
+    /// |---|---|
+    /// | 1 | [`FeedbackTimeout`](Self::FeedbackTimeout) |
+    /// | 2 | [`StatusTimeout`](Self::StatusTimeout) |
+    /// | 3 | [`Drive`](Self::Drive) |
+    /// | 4 | [`TorqueSensor`](Self::TorqueSensor) |
+    /// | 5 | [`SensorDiagnosis`](Self::SensorDiagnosis) |
+    /// | 6 | [`NonFinite`](Self::NonFinite) |
+    /// | 7 | [`OutOfRange`](Self::OutOfRange) |
+    /// | 8 | [`AngleJump`](Self::AngleJump) |
+    /// | 9 | [`Frozen`](Self::Frozen) |
+    /// | 10 | [`Controller`](Self::Controller) |
+    /// | 11 | [`Bus`](Self::Bus) |
+    /// | 12 | [`SendFailed`](Self::SendFailed) |
+    #[must_use]
+    pub const fn code(&self) -> u8 {
+        match self {
+            TripReasonOf::FeedbackTimeout { .. } => 1,
+            TripReasonOf::StatusTimeout => 2,
+            TripReasonOf::Drive(_) => 3,
+            TripReasonOf::TorqueSensor { .. } => 4,
+            TripReasonOf::SensorDiagnosis => 5,
+            TripReasonOf::NonFinite(_) => 6,
+            TripReasonOf::OutOfRange(_) => 7,
+            TripReasonOf::AngleJump => 8,
+            TripReasonOf::Frozen(_) => 9,
+            TripReasonOf::Controller(_) => 10,
+            TripReasonOf::Bus(_) => 11,
+            TripReasonOf::SendFailed => 12,
+        }
+    }
+}
+
 impl<Os: OsErrorDetail> fmt::Display for TripReasonOf<Os> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -447,6 +485,19 @@ pub struct Output {
     pub disable: bool,
 }
 
+/// The supervisor's staleness counters after a period: how close each
+/// timeout is to tripping (each resets on a fresh value; the trip comes
+/// when it reaches its limit in [`SupervisorConfig`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Consecutive periods without fresh drive feedback.
+    pub missed_feedback: u32,
+    /// Consecutive periods without an `OK` torque-sensor sample.
+    pub stale_sensor: u32,
+    /// Consecutive periods with a corrupted torque-sensor frame.
+    pub e2e_errors: u32,
+}
+
 /// A run of equal `M_tb` samples (the frozen-`M_tb` check).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Frozen {
@@ -524,6 +575,16 @@ impl<Os: Copy> SupervisorOf<Os> {
     #[must_use]
     pub fn state(&self) -> SafeState {
         self.state
+    }
+
+    /// The staleness counters ([`Counters`]).
+    #[must_use]
+    pub fn counters(&self) -> Counters {
+        Counters {
+            missed_feedback: self.missed_feedback,
+            stale_sensor: self.stale_sensor,
+            e2e_errors: self.e2e_errors,
+        }
     }
 
     /// Periods observed since the last reset.
