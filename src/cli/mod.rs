@@ -6,7 +6,10 @@ pub mod identify;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod log;
+pub mod paced_sim;
+pub mod pacing;
 pub mod params;
+pub mod period_topics;
 pub mod preflight;
 pub mod replay;
 pub mod run;

@@ -17,7 +17,6 @@
 //! makes the cut-off file complete again).
 
 use std::io::IsTerminal;
-use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -38,7 +37,7 @@ use sbw::can::hil::{
 };
 use sbw::can::log::thread::{Logger, LoggerConfig};
 use sbw::can::log::Channel;
-use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
+use sbw::can::runtime::Tick;
 use sbw::can::session::{Session, TickReport};
 use sbw::can::supervisor::{SafeState, SupervisorConfig};
 use sbw::core::control::{Controller, Haptic, Kind, Limits, SafetyConfig};
@@ -46,9 +45,13 @@ use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
+use super::pacing::paced;
 use super::preflight::{self as safety, PreflightArgs, RunController};
 use super::simulate::controller_parser;
 use super::{load_params_or, Error};
+
+/// The loop period of `sbw run` and `sbw virtual-wheel` (1 kHz).
+const PERIOD: Duration = Duration::from_millis(1);
 
 /// `--motor`: a [`DriveKind`] by its [`name`](DriveKind::name), each
 /// possible value with its line of `help` (in [`DriveKind::ALL`] order).
@@ -748,8 +751,9 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 &safety_cfg,
             )?;
             let t0 = s.bus().inner().rig().next_tick();
+            let clock_rt = RtClock::new();
             {
-                let mut body = |_k: u64| {
+                let mut body = |_tick: Option<&Tick>| {
                     let (at, r, smp) = hil_tick(&mut s, &clock, t0);
                     let wait = !args.realtime;
                     st.period(
@@ -762,12 +766,12 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     );
                 };
                 if args.realtime {
-                    let summary = paced(periods, &mut body)?;
+                    let summary = paced(clock_rt, PERIOD, periods, |t| body(Some(t)))?;
                     println!("{summary}");
                 } else {
                     let show = periods > 100_000 && std::io::stderr().is_terminal();
                     for k in 0..periods {
-                        body(k);
+                        body(None);
                         if show && k % 20_000 == 0 {
                             eprint!("\r{} %", 100 * k / periods);
                         }
@@ -830,7 +834,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             s.bus_mut().inner_mut().clear();
             let t0 = clock.now();
             let mut sent = 0u64;
-            let summary = paced(periods, |_| {
+            let summary = paced(clock, PERIOD, periods, |_tick| {
                 let now = clock.now();
                 let r = s.tick(now);
                 let nan = (f64::NAN, f64::NAN);
@@ -927,23 +931,6 @@ fn print_latency(summary: &[(String, String)]) {
     );
 }
 
-/// `periods` calls of `body` at absolute 1 ms deadlines on the monotonic
-/// clock, best-effort real time; returns the run summary (jitter).
-fn paced(periods: u64, mut body: impl FnMut(u64)) -> Result<sbw::can::runtime::Summary, Error> {
-    let cfg = RuntimeConfig::new(Duration::from_millis(1))
-        .with_deadlines(periods)
-        .with_realtime(RtRequest::best_effort());
-    let mut rt = Runtime::new(cfg, RtClock::new())?;
-    let summary = rt.run(|tick| {
-        body(tick.index);
-        ControlFlow::Continue(())
-    });
-    for w in summary.warnings() {
-        eprintln!("warning: {w}");
-    }
-    Ok(summary)
-}
-
 /// `sbw virtual-wheel --bus socketcan:IFACE`: the simulated rig (plant,
 /// driver, drive protocol, torque sensor) as a second process on a real
 /// or virtual CAN interface, at 1 ms deadlines, for `sbw run` to drive.
@@ -1023,7 +1010,7 @@ pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
         first.to_ascii_uppercase(),
         args.duration
     );
-    let summary = paced(periods, |_| rig.tick(clock.now() - t0))?;
+    let summary = paced(clock, PERIOD, periods, |_| rig.tick(clock.now() - t0))?;
     println!("{summary}");
     Ok(())
 }

@@ -136,6 +136,20 @@ pub struct SimulateArgs {
     /// Log file: `.mcap`, `.csv` or `.mf4` (ASAM MDF 4).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Pace the loop to the wall clock: one period per sample period at
+    /// absolute deadlines on the monotonic clock (best-effort real time),
+    /// reporting missed deadlines and the wake-up lateness as `sbw run
+    /// --realtime` does. The same values as without it (same seed); the
+    /// log then goes through the logger thread and adds the `/latency`
+    /// topic.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Serve the simulated run's channels live over the Foxglove WebSocket
+    /// protocol on ADDR (default 127.0.0.1:8765), as `sbw run --live`
+    /// does: try the live view without hardware. Needs `--realtime`.
+    #[cfg(feature = "live")]
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::live::DEFAULT_ADDR)]
+    pub live: Option<String>,
 }
 
 /// The command-line option of a field.
@@ -303,6 +317,30 @@ pub fn print_metrics(m: &Metrics) {
     );
 }
 
+/// The log's metadata of a run.
+fn metadata(a: &SimulateArgs, p: &Params) -> Vec<(&'static str, String)> {
+    let mut meta = vec![
+        ("controller", a.controller.name().to_string()),
+        ("config", format!("{:?}", a.config).to_lowercase()),
+        ("excitation", a.excitation.name().to_string()),
+        ("seed", a.seed.to_string()),
+        // What `sbw identify` needs to model the run: the transport
+        // delay of the command, and the known law of test (b) (6).
+        ("delay_samples", a.delay.to_string()),
+        ("oversampling", a.oversampling.to_string()),
+        ("quantise", a.quantise.to_string()),
+        ("torque_noise", a.torque_noise.to_string()),
+        ("duration_s", a.duration.to_string()),
+        ("params_toml", p.to_toml()),
+        ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
+    ];
+    if a.controller == ControllerChoice::Reference {
+        meta.push(("c_ref", a.c_ref.to_string()));
+        meta.push(("k_ref", a.k_ref.to_string()));
+    }
+    meta
+}
+
 /// Run `sbw simulate`.
 pub fn run(a: &SimulateArgs) -> Result<(), Error> {
     let p = load_params(a.params.as_deref(), a.preset.as_deref())?;
@@ -314,7 +352,48 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
         super::preflight::safety_or(a.params.as_deref(), p.ts, Options::SAFETY)?.limit_cycle;
     let mut sim = build(&s, &p)?;
     let periods = s.periods(p.ts);
-    let trace = run_loop(&mut sim, periods, "simulate");
+    let meta = metadata(a, &p);
+    #[cfg(feature = "live")]
+    let live_addr = a.live.as_deref();
+    #[cfg(not(feature = "live"))]
+    let live_addr: Option<&str> = None;
+    if live_addr.is_some() && !a.realtime {
+        // As fast as it can, a minute of simulated time passes in well
+        // under a second: nothing a viewer could follow.
+        return Err("--live needs --realtime (the run as fast as it can is over before a viewer could follow it): use `sbw simulate --realtime --live`".into());
+    }
+    let mut paced = None;
+    let trace = if a.realtime {
+        let period = std::time::Duration::from_secs_f64(p.ts);
+        #[cfg(feature = "live")]
+        let live = match live_addr {
+            Some(addr) => Some(super::live::start(addr, &super::paced_sim::channels())?),
+            None => None,
+        };
+        #[cfg(not(feature = "live"))]
+        let live: Option<((), sbw::can::log::thread::RecordTap)> = None;
+        #[cfg(feature = "live")]
+        if let Some((l, _)) = &live {
+            println!(
+                "live: serving the simulated loop's channels on ws://{} (foxglove.sdk.v1)",
+                l.addr
+            );
+        }
+        println!(
+            "simulate: {periods} periods paced at {:?} ({} s of wall time)",
+            period, a.duration
+        );
+        let outputs = super::paced_sim::Outputs {
+            out: a.out.as_deref(),
+            meta: &meta,
+            tap: live.as_ref().map(|(_, tap)| tap.clone()),
+        };
+        let r = super::paced_sim::run(&mut sim, periods, period, outputs)?;
+        paced = Some((r.summary, r.log, live));
+        r.trace
+    } else {
+        run_loop(&mut sim, periods, "simulate")
+    };
     println!(
         "{} control, {:?} plant, {} excitation, {} s, seed {}",
         title(a.controller.name()),
@@ -334,27 +413,34 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
             .map_or(f64::NAN, |k| k as f64 * p.ts);
         println!("  runtime safety: {f} at {at:.3} s, the torque ramped to zero");
     }
-    if let Some(out) = &a.out {
-        let meta = [
-            ("controller", a.controller.name().to_string()),
-            ("config", format!("{:?}", a.config).to_lowercase()),
-            ("excitation", a.excitation.name().to_string()),
-            ("seed", a.seed.to_string()),
-            // What `sbw identify` needs to model the run: the transport
-            // delay of the command, and the known law of test (b) (6).
-            ("delay_samples", a.delay.to_string()),
-            ("oversampling", a.oversampling.to_string()),
-            ("quantise", a.quantise.to_string()),
-            ("torque_noise", a.torque_noise.to_string()),
-            ("duration_s", a.duration.to_string()),
-            ("params_toml", p.to_toml()),
-            ("sbw_version", env!("CARGO_PKG_VERSION").to_string()),
-        ];
-        let mut meta = meta.to_vec();
-        if a.controller == ControllerChoice::Reference {
-            meta.push(("c_ref", a.c_ref.to_string()));
-            meta.push(("k_ref", a.k_ref.to_string()));
+    if let Some((summary, log, live)) = paced {
+        println!("{summary}");
+        if let Some(stats) = log {
+            println!(
+                "{}: {stats}",
+                a.out
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            );
         }
+        #[cfg(feature = "live")]
+        if let Some((live, _)) = live {
+            println!(
+                "live: {} messages published on ws://{} (ring drops are in the log line above)",
+                live.published(),
+                live.addr
+            );
+            live.stop();
+        }
+        #[cfg(not(feature = "live"))]
+        let _ = live;
+        if let Some(out) = &a.out {
+            println!("  log: {} ({} periods)", out.display(), trace.len());
+        }
+        return Ok(());
+    }
+    if let Some(out) = &a.out {
         write_log(out, &trace, &meta)?;
         println!("  log: {} ({} periods)", out.display(), trace.len());
     }
