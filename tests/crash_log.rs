@@ -141,8 +141,10 @@ fn a_killed_run_keeps_all_but_the_last_flush_interval() {
             "/command",
             "/controller",
             "/excitation",
+            "/latency",
             "/measurement",
-            "/plant"
+            "/plant",
+            "/supervisor"
         ]
     );
     let n: Vec<usize> = SIGNALS
@@ -283,7 +285,7 @@ fn a_killed_run_keeps_all_but_the_last_flush_interval() {
     let signals = number_before(stats, " signal records");
     let plant = read::read(&whole).unwrap().topic("/plant").unwrap().t.len() as u64;
     assert!(
-        plant * 5 == signals && plant > 2900,
+        plant * 7 == signals && plant > 2900,
         "{plant} /plant messages: {stats}"
     );
 

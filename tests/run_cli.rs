@@ -85,7 +85,7 @@ fn virtual_bus_runs_every_controller_on_both_drives() {
             }
             let stats = stdout.lines().find(|l| l.contains(": log: ")).unwrap();
             assert!(
-                stats.contains("10000 signal records") && stats.contains(" 0 dropped"),
+                stats.contains("14000 signal records") && stats.contains(" 0 dropped"),
                 "{stats}"
             );
             // Raw frames both ways: at least a command and a feedback per period.

@@ -10,6 +10,9 @@
 //! absolute 1 ms deadlines on the monotonic clock, with best-effort
 //! SCHED_FIFO and locked memory, and the run ends with the jitter figures;
 //! without it the virtual bus runs in simulated time, as fast as it can.
+//! Besides the simulator's signal topics each period logs its timing
+//! (`/latency`) and the supervisor's state (`/supervisor`), see
+//! [`period_topics`](super::period_topics).
 //! Logs (`--out`) go through a preallocated ring to a logging thread, so
 //! the loop never waits on the disk; that thread flushes them every
 //! `--flush-interval-ms` (default 1000) of wall-clock time, so a run
@@ -46,6 +49,7 @@ use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
 use super::pacing::paced;
+use super::period_topics;
 use super::preflight::{self as safety, PreflightArgs, RunController};
 use super::simulate::controller_parser;
 use super::{load_params_or, Error};
@@ -102,8 +106,9 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     duration: f64,
     /// Log file (`.mcap`, or `.mf4` for ASAM MDF 4, written at the end of
-    /// the run, not crash-safe): the signals and the raw frames (`/can/rx`,
-    /// `/can/tx`).
+    /// the run, not crash-safe): the signals, the period's timing
+    /// (`/latency`), the supervisor's state (`/supervisor`) and the raw
+    /// frames (`/can/rx`, `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the raw frames as a bus log, in the format of the
@@ -112,7 +117,10 @@ pub struct RunArgs {
     #[arg(long, alias = "candump", value_name = "FILE.{log,asc,blf}")]
     canlog: Option<PathBuf>,
     /// Serve the loop's channels live over the Foxglove WebSocket protocol
-    /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app).
+    /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app or
+    /// Lichtblick): every log topic, `/supervisor` and `/latency`
+    /// included, and the raw frames to clients that subscribe to them.
+    /// No hardware: `sbw simulate --realtime --live`.
     /// The loop never waits for it: records reach it through the logger's
     /// ring (drops counted and reported).
     #[cfg(feature = "live")]
@@ -563,8 +571,32 @@ pub fn hil_trace(
     (trace, fault)
 }
 
+/// The log topics of `sbw run`: the simulator's signal topics (the
+/// layout every reader of a simulated log knows, unchanged), then
+/// `/latency` and `/supervisor` ([`period_topics`](super::period_topics)).
 fn channels() -> Vec<Channel> {
-    CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect()
+    let mut c: Vec<Channel> = CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect();
+    c.push(period_topics::LATENCY);
+    c.push(period_topics::SUPERVISOR);
+    c
+}
+
+/// Push the period's `/latency` and `/supervisor` records (allocation-free,
+/// fixed-size; `paced`: the tick and the clock time now, `None` in
+/// simulated time, which then waits for room as [`log_sample`] does).
+fn log_period_topics<B: CanBus, D: MotorDriver, C: Controller<f64>>(
+    tx: &mut sbw::can::log::thread::LogSender,
+    at: Duration,
+    s: &Session<B, D, C>,
+    paced: Option<(&Tick, Duration)>,
+    wait: bool,
+) {
+    if wait {
+        tx.wait_for_room(2);
+    }
+    let lat = period_topics::latency(paced, s.latency().last());
+    tx.signal(at, CHANNELS.len(), &lat);
+    tx.signal(at, CHANNELS.len() + 1, &period_topics::supervisor(s.supervisor()));
 }
 
 /// Push one sample to the logger, topic by topic (allocation-free). A run
@@ -753,7 +785,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             let t0 = s.bus().inner().rig().next_tick();
             let clock_rt = RtClock::new();
             {
-                let mut body = |_tick: Option<&Tick>| {
+                let mut body = |tick: Option<&Tick>| {
                     let (at, r, smp) = hil_tick(&mut s, &clock, t0);
                     let wait = !args.realtime;
                     st.period(
@@ -764,6 +796,10 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                         at,
                         wait,
                     );
+                    if let Some((tx, _)) = log.as_mut() {
+                        let paced = tick.map(|t| (t, clock_rt.now()));
+                        log_period_topics(tx, at, &s, paced, wait);
+                    }
                 };
                 if args.realtime {
                     let summary = paced(clock_rt, PERIOD, periods, |t| body(Some(t)))?;
@@ -834,7 +870,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             s.bus_mut().inner_mut().clear();
             let t0 = clock.now();
             let mut sent = 0u64;
-            let summary = paced(clock, PERIOD, periods, |_tick| {
+            let summary = paced(clock, PERIOD, periods, |tick| {
                 let now = clock.now();
                 let r = s.tick(now);
                 let nan = (f64::NAN, f64::NAN);
@@ -855,6 +891,9 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     now - t0,
                     false,
                 );
+                if let Some((tx, _)) = log.as_mut() {
+                    log_period_topics(tx, now - t0, &s, Some((tick, clock.now())), false);
+                }
             })?;
             let elapsed = (clock.now() - t0).as_secs_f64();
             println!("{summary}");

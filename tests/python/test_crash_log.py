@@ -22,7 +22,8 @@ from mcap.stream_reader import StreamReader
 
 SBW = os.environ.get("SBW_BIN", str(Path(__file__).resolve().parents[2] / "target" / "release" / "sbw"))
 
-TOPICS = {"/can/rx", "/can/tx", "/measurement", "/command", "/controller", "/excitation", "/plant"}
+TOPICS = {"/can/rx", "/can/tx", "/measurement", "/command", "/controller", "/excitation", "/plant",
+          "/latency", "/supervisor"}
 FLUSH_MS = 100
 
 
