@@ -420,8 +420,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
                 "{}: {stats}",
                 a.out
                     .as_ref()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default()
+                    .map_or_else(|| "live view".to_string(), |p| p.display().to_string())
             );
         }
         #[cfg(feature = "live")]

@@ -110,3 +110,29 @@ def test_bad_output_name_is_a_clear_error(tmp_path: Path) -> None:
     )
     assert res.returncode == 1
     assert "unknown log format" in res.stderr and "panicked" not in res.stderr
+
+
+def test_realtime_log_has_the_same_values(tmp_path: Path) -> None:
+    """`sbw simulate --realtime` (paced, logged through the logger thread)
+    writes the same messages on every signal topic as the run as fast as it
+    can, byte for byte (same seed); it adds `/latency` (and the empty
+    frame topics of a logger-thread log)."""
+    fast, paced = tmp_path / "fast.mcap", tmp_path / "paced.mcap"
+    simulate(fast)
+    out = simulate(paced, "--realtime")
+    assert "deadlines missed" in out and "0 dropped (ring full)" in out, out
+
+    def messages(path: Path) -> dict[str, list[tuple[int, bytes]]]:
+        got: dict[str, list[tuple[int, bytes]]] = {}
+        with open(path, "rb") as f:
+            for _s, channel, message in make_reader(f).iter_messages():
+                got.setdefault(channel.topic, []).append((message.log_time, message.data))
+        return got
+
+    a, b = messages(fast), messages(paced)
+    assert set(a) == set(TOPICS)
+    assert set(b) == set(TOPICS) | {"/latency"}
+    for topic in TOPICS:
+        assert len(a[topic]) == 2000
+        assert a[topic] == b[topic], topic
+    assert len(b["/latency"]) == 2000
