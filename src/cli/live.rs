@@ -1,6 +1,7 @@
-//! `sbw run --live [ADDR]`: the loop's channels served over the Foxglove
-//! WebSocket protocol (`foxglove.sdk.v1`, the `foxglove` SDK's
-//! server), for the Foxglove app or any client of the protocol.
+//! `sbw run --live [ADDR]` and `sbw simulate --realtime --live [ADDR]`:
+//! the loop's channels served over the Foxglove WebSocket protocol (the
+//! `foxglove` SDK's server), for the Foxglove app, Lichtblick or any
+//! client of the protocol.
 //!
 //! The 1 kHz loop does not publish: it pushes fixed-size records into the
 //! logger's preallocated ring as for the log files (never blocking; a
@@ -9,8 +10,41 @@
 //! a JSON message and logs it on the record's channel; the SDK queues it
 //! per subscribed client (a bounded backlog: the oldest messages of a slow
 //! client are dropped there, not in the loop). Every signal topic of the
-//! log is a channel with its JSON schema, plus `/can/rx` and `/can/tx`
-//! (the raw frames, sent only to clients that subscribe to them).
+//! log is a channel with its JSON schema — `/measurement`, `/command`,
+//! `/controller`, `/excitation`, `/plant`, the period's timing
+//! `/latency` and (`sbw run`) the supervisor's `/supervisor`
+//! ([`period_topics`](super::period_topics)) — plus `/can/rx` and
+//! `/can/tx` (the raw frames, sent only to clients that subscribe to
+//! them). `sbw simulate` serves the same channels but `/supervisor` and
+//! the frames (it has no bus).
+//!
+//! # Per-client drops: not observable through the SDK
+//!
+//! The SDK (0.25.3) gives each client a bounded queue of 1024 messages
+//! (`message_backlog_size`, across all of the client's channels) and,
+//! when it is full, drops the oldest message to make room
+//! (`connected_client/send_lossy.rs`). The count of dropped messages is
+//! computed there but discarded: the only trace is a `tracing` line
+//! ("outbox for client … full") throttled to one per 30 s, and no public
+//! API (neither `WebSocketServerHandle` nor `ServerListener`) reports it.
+//! So the run reports the ring's drops (exact) and the messages handed to
+//! the server ([`Live::published`]), not the per-client drops; a client
+//! sees its own as gaps in a 1 kHz channel's `log_time` (the test measures
+//! them so). At 1 kHz `sbw run` publishes about 10 messages per
+//! millisecond (7 signal topics and the frames) to a client subscribed to
+//! everything: 1024 messages are ~100 ms of backlog before a stalled
+//! client loses messages (the kernel's socket buffers hold more first).
+//!
+//! # Subprotocol
+//!
+//! The SDK's server accepts only the subprotocol `foxglove.sdk.v1`
+//! (`websocket/handshake.rs`): a client that offers it among others gets
+//! it (Lichtblick and the Foxglove app offer `foxglove.websocket.v1` and
+//! `foxglove.sdk.v1`), one that offers only the older name
+//! `foxglove.websocket.v1` (the name issue 20 gives) is refused with HTTP
+//! 400. The SDK is kept rather than a server of our own for the older
+//! name: the clients that matter offer both names.
+//! `tests/python/test_live.py` checks both offers.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;

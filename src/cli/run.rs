@@ -596,7 +596,11 @@ fn log_period_topics<B: CanBus, D: MotorDriver, C: Controller<f64>>(
     }
     let lat = period_topics::latency(paced, s.latency().last());
     tx.signal(at, CHANNELS.len(), &lat);
-    tx.signal(at, CHANNELS.len() + 1, &period_topics::supervisor(s.supervisor()));
+    tx.signal(
+        at,
+        CHANNELS.len() + 1,
+        &period_topics::supervisor(s.supervisor()),
+    );
 }
 
 /// Push one sample to the logger, topic by topic (allocation-free). A run
