@@ -852,6 +852,36 @@ impl<Os: Copy> SupervisorOf<Os> {
 mod tests {
     use super::*;
 
+    /// The codes of the documented table (they are a log format: pinned).
+    #[test]
+    fn trip_codes_are_the_documented_ones() {
+        let codes = [
+            (TripReason::FeedbackTimeout { cycles: 3 }, 1),
+            (TripReason::StatusTimeout, 2),
+            (
+                TripReason::TorqueSensor {
+                    status: E2eStatus::NoData,
+                    cycles: 3,
+                },
+                4,
+            ),
+            (TripReason::SensorDiagnosis, 5),
+            (TripReason::NonFinite(Signal::MTb), 6),
+            (TripReason::OutOfRange(Signal::MTb), 7),
+            (TripReason::AngleJump, 8),
+            (TripReason::Frozen(Signal::MTb), 9),
+            (TripReason::Bus(crate::status::BusFaultOf::BusOff), 11),
+            (TripReason::SendFailed, 12),
+        ];
+        for (reason, code) in codes {
+            assert_eq!(reason.code(), code, "{reason}");
+        }
+        let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
+        assert_eq!(s.counters(), Counters::default());
+        s.trip(TripReason::AngleJump, Duration::ZERO);
+        assert_eq!(s.fault().map(|t| t.reason.code()), Some(8));
+    }
+
     fn fb(seq: u32, ms: u64, theta: f64) -> Feedback {
         Feedback {
             theta_mot: theta,

@@ -79,7 +79,16 @@ fn session_and_rig_periods_never_allocate() {
         let step = |s: &mut Session<HilBus, Box<dyn MotorDriver>, Haptic<f64>>| {
             let t = s.bus().rig().next_tick();
             clock.advance_to(t);
-            std::hint::black_box(s.tick(t))
+            let r = std::hint::black_box(s.tick(t));
+            // What `sbw run`'s per-period /supervisor and /latency records
+            // read from the session.
+            let sup = s.supervisor();
+            std::hint::black_box((
+                sup.counters(),
+                sup.fault().map(|f| f.reason.code()),
+                s.latency().last(),
+            ));
+            r
         };
         for _ in 0..1000 {
             step(&mut s);
