@@ -162,7 +162,8 @@ fn rows() -> Vec<Row> {
         code,
         says,
     };
-    vec![
+    #[allow(unused_mut)] // extended with the `live` feature's rows
+    let mut rows = vec![
         r(
             "CLI argument",
             "unknown preset",
@@ -489,7 +490,39 @@ fn rows() -> Vec<Row> {
             0,
             "1 decode error",
         ),
-    ]
+        r(
+            "CLI argument",
+            "simulate --realtime: unsupported log extension",
+            s(&["simulate", "--realtime", "--duration", "0.1", "--out", "x.txt"]),
+            1,
+            "x.txt",
+        ),
+    ];
+    #[cfg(feature = "live")]
+    rows.extend([
+        r(
+            "CLI argument",
+            "simulate --live without --realtime",
+            s(&["simulate", "--duration", "0.1", "--live"]),
+            1,
+            "--live needs --realtime",
+        ),
+        r(
+            "CLI argument",
+            "--live address without a port",
+            s(&[
+                "simulate",
+                "--realtime",
+                "--duration",
+                "0.1",
+                "--live",
+                "nope",
+            ]),
+            1,
+            "expected HOST:PORT",
+        ),
+    ]);
+    rows
 }
 
 fn json_str(s: &str) -> String {

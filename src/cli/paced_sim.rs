@@ -121,6 +121,10 @@ pub fn run(
             Some(Logger::spawn(cfg)?)
         }
     };
+    println!(
+        "simulate: {periods} periods paced at {period:?} ({:.3} s of wall time)",
+        period.as_secs_f64() * periods as f64
+    );
     let mut trace = Trace::with_capacity(periods);
     let clock = RtClock::new();
     let summary = paced(clock, period, periods as u64, |tick| {

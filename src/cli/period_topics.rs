@@ -97,3 +97,40 @@ pub fn supervisor(s: &Supervisor) -> [f64; 6] {
         f64::from(c.e2e_errors),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sbw::can::supervisor::{SupervisorConfig, TripReason};
+
+    #[test]
+    fn latency_record_of_a_paced_and_an_unpaced_period() {
+        let us = Duration::from_micros;
+        let tick = Tick {
+            index: 7,
+            count: 5,
+            skipped: 2,
+            deadline: us(7000),
+            woke: us(7012),
+            period: us(1000),
+        };
+        let v = latency(Some((&tick, us(7050))), Some(Duration::from_millis(1)));
+        assert_eq!(v.len(), LATENCY.fields.len());
+        assert!((v[0] - 12.0).abs() < 1e-9 && (v[1] - 38.0).abs() < 1e-9);
+        assert_eq!((v[2], v[3]), (2.0, 1.0));
+        let u = latency(None, None);
+        assert!(u[0].is_nan() && u[1].is_nan() && u[3].is_nan());
+        assert_eq!(u[2], 0.0);
+    }
+
+    #[test]
+    fn supervisor_record_running_then_tripped() {
+        let mut s = Supervisor::new(SupervisorConfig::default()).unwrap();
+        let v = supervisor(&s);
+        assert_eq!(v.len(), SUPERVISOR.fields.len());
+        assert_eq!(v, [0.0; 6]);
+        s.trip(TripReason::StatusTimeout, Duration::ZERO);
+        let v = supervisor(&s);
+        assert_eq!((v[0], v[1], v[2]), (2.0, 1.0, 1.0));
+    }
+}

@@ -5,6 +5,10 @@
 //! builds the closed loop; [`cli_error`] words a rejected value as the
 //! option that gave it (`--f0 must be in …`). [`run_loop`] steps the loop
 //! with a progress bar on a terminal, [`write_log`] writes the trace.
+//! With `--realtime` the same loop is paced to the wall clock instead and
+//! its log goes through the logger thread, and `--live` serves it to the
+//! Foxglove app ([`paced_sim`](super::paced_sim)); without `--realtime`
+//! nothing of that runs (the output is that of before, bit for bit).
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -379,10 +383,6 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
                 l.addr
             );
         }
-        println!(
-            "simulate: {periods} periods paced at {:?} ({} s of wall time)",
-            period, a.duration
-        );
         let outputs = super::paced_sim::Outputs {
             out: a.out.as_deref(),
             meta: &meta,
