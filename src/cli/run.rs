@@ -10,6 +10,9 @@
 //! absolute 1 ms deadlines on the monotonic clock, with best-effort
 //! SCHED_FIFO and locked memory, and the run ends with the jitter figures;
 //! without it the virtual bus runs in simulated time, as fast as it can.
+//! Besides the simulator's signal topics each period logs its timing
+//! (`/latency`) and the supervisor's state (`/supervisor`), see
+//! [`period_topics`](super::period_topics).
 //! Logs (`--out`) go through a preallocated ring to a logging thread, so
 //! the loop never waits on the disk; that thread flushes them every
 //! `--flush-interval-ms` (default 1000) of wall-clock time, so a run
@@ -17,7 +20,6 @@
 //! makes the cut-off file complete again).
 
 use std::io::IsTerminal;
-use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -38,7 +40,7 @@ use sbw::can::hil::{
 };
 use sbw::can::log::thread::{Logger, LoggerConfig};
 use sbw::can::log::Channel;
-use sbw::can::runtime::{RtRequest, Runtime, RuntimeConfig};
+use sbw::can::runtime::Tick;
 use sbw::can::session::{Session, TickReport};
 use sbw::can::supervisor::{SafeState, SupervisorConfig};
 use sbw::core::control::{Controller, Haptic, Kind, Limits, SafetyConfig};
@@ -46,9 +48,14 @@ use sbw::core::excitation::Excitation;
 use sbw::core::params::Params;
 use sbw::core::plant::Config;
 
+use super::pacing::paced;
+use super::period_topics;
 use super::preflight::{self as safety, PreflightArgs, RunController};
 use super::simulate::controller_parser;
 use super::{load_params_or, Error};
+
+/// The loop period of `sbw run` and `sbw virtual-wheel` (1 kHz).
+const PERIOD: Duration = Duration::from_millis(1);
 
 /// `--motor`: a [`DriveKind`] by its [`name`](DriveKind::name), each
 /// possible value with its line of `help` (in [`DriveKind::ALL`] order).
@@ -100,7 +107,9 @@ pub struct RunArgs {
     duration: f64,
     /// Log file (`.mcap`, or `.mf4` for ASAM MDF 4; both flushed every
     /// `--flush-interval-ms`, so a killed run keeps all but its last
-    /// interval): the signals and the raw frames (`/can/rx`, `/can/tx`).
+    /// interval): the signals, the period's timing (`/latency`), the
+    /// supervisor's state (`/supervisor`) and the raw frames (`/can/rx`,
+    /// `/can/tx`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the raw frames as a bus log, in the format of the
@@ -109,7 +118,10 @@ pub struct RunArgs {
     #[arg(long, alias = "candump", value_name = "FILE.{log,asc,blf}")]
     canlog: Option<PathBuf>,
     /// Serve the loop's channels live over the Foxglove WebSocket protocol
-    /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app).
+    /// on ADDR (default 127.0.0.1:8765; open it in the Foxglove app or
+    /// Lichtblick): every log topic, `/supervisor` and `/latency`
+    /// included, and the raw frames to clients that subscribe to them.
+    /// No hardware: `sbw simulate --realtime --live`.
     /// The loop never waits for it: records reach it through the logger's
     /// ring (drops counted and reported).
     #[cfg(feature = "live")]
@@ -560,8 +572,36 @@ pub fn hil_trace(
     (trace, fault)
 }
 
+/// The log topics of `sbw run`: the simulator's signal topics (the
+/// layout every reader of a simulated log knows, unchanged), then
+/// `/latency` and `/supervisor` ([`period_topics`](super::period_topics)).
 fn channels() -> Vec<Channel> {
-    CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect()
+    let mut c: Vec<Channel> = CHANNELS.iter().map(|(t, f)| Channel::new(t, f)).collect();
+    c.push(period_topics::LATENCY);
+    c.push(period_topics::SUPERVISOR);
+    c
+}
+
+/// Push the period's `/latency` and `/supervisor` records (allocation-free,
+/// fixed-size; `paced`: the tick and the clock time now, `None` in
+/// simulated time, which then waits for room as [`log_sample`] does).
+fn log_period_topics<B: CanBus, D: MotorDriver, C: Controller<f64>>(
+    tx: &mut sbw::can::log::thread::LogSender,
+    at: Duration,
+    s: &Session<B, D, C>,
+    paced: Option<(&Tick, Duration)>,
+    wait: bool,
+) {
+    if wait {
+        tx.wait_for_room(2);
+    }
+    let lat = period_topics::latency(paced, s.latency().last());
+    tx.signal(at, CHANNELS.len(), &lat);
+    tx.signal(
+        at,
+        CHANNELS.len() + 1,
+        &period_topics::supervisor(s.supervisor()),
+    );
 }
 
 /// Push one sample to the logger, topic by topic (allocation-free). A run
@@ -748,8 +788,9 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                 &safety_cfg,
             )?;
             let t0 = s.bus().inner().rig().next_tick();
+            let clock_rt = RtClock::new();
             {
-                let mut body = |_k: u64| {
+                let mut body = |tick: Option<&Tick>| {
                     let (at, r, smp) = hil_tick(&mut s, &clock, t0);
                     let wait = !args.realtime;
                     st.period(
@@ -760,14 +801,18 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                         at,
                         wait,
                     );
+                    if let Some((tx, _)) = log.as_mut() {
+                        let paced = tick.map(|t| (t, clock_rt.now()));
+                        log_period_topics(tx, at, &s, paced, wait);
+                    }
                 };
                 if args.realtime {
-                    let summary = paced(periods, &mut body)?;
+                    let summary = paced(clock_rt, PERIOD, periods, |t| body(Some(t)))?;
                     println!("{summary}");
                 } else {
                     let show = periods > 100_000 && std::io::stderr().is_terminal();
                     for k in 0..periods {
-                        body(k);
+                        body(None);
                         if show && k % 20_000 == 0 {
                             eprint!("\r{} %", 100 * k / periods);
                         }
@@ -830,7 +875,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
             s.bus_mut().inner_mut().clear();
             let t0 = clock.now();
             let mut sent = 0u64;
-            let summary = paced(periods, |_| {
+            let summary = paced(clock, PERIOD, periods, |tick| {
                 let now = clock.now();
                 let r = s.tick(now);
                 let nan = (f64::NAN, f64::NAN);
@@ -851,6 +896,9 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
                     now - t0,
                     false,
                 );
+                if let Some((tx, _)) = log.as_mut() {
+                    log_period_topics(tx, now - t0, &s, Some((tick, clock.now())), false);
+                }
             })?;
             let elapsed = (clock.now() - t0).as_secs_f64();
             println!("{summary}");
@@ -895,7 +943,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     #[cfg(feature = "live")]
     if let Some((live, _)) = live {
         println!(
-            "live: {} messages published on ws://{} (ring drops are in the log line above)",
+            "live: {} messages published on ws://{} (ring drops are in the log line above; the SDK does not report its per-client queue drops)",
             live.published(),
             live.addr
         );
@@ -925,23 +973,6 @@ fn print_latency(summary: &[(String, String)]) {
         "  histogram [bucket from ms (100 µs wide): count]: {}",
         get("latency_histogram")
     );
-}
-
-/// `periods` calls of `body` at absolute 1 ms deadlines on the monotonic
-/// clock, best-effort real time; returns the run summary (jitter).
-fn paced(periods: u64, mut body: impl FnMut(u64)) -> Result<sbw::can::runtime::Summary, Error> {
-    let cfg = RuntimeConfig::new(Duration::from_millis(1))
-        .with_deadlines(periods)
-        .with_realtime(RtRequest::best_effort());
-    let mut rt = Runtime::new(cfg, RtClock::new())?;
-    let summary = rt.run(|tick| {
-        body(tick.index);
-        ControlFlow::Continue(())
-    });
-    for w in summary.warnings() {
-        eprintln!("warning: {w}");
-    }
-    Ok(summary)
 }
 
 /// `sbw virtual-wheel --bus socketcan:IFACE`: the simulated rig (plant,
@@ -1023,7 +1054,7 @@ pub fn virtual_wheel(args: &VirtualWheelArgs) -> Result<(), Error> {
         first.to_ascii_uppercase(),
         args.duration
     );
-    let summary = paced(periods, |_| rig.tick(clock.now() - t0))?;
+    let summary = paced(clock, PERIOD, periods, |_| rig.tick(clock.now() - t0))?;
     println!("{summary}");
     Ok(())
 }
