@@ -27,6 +27,34 @@
 //! other conversions (tables, formulas), big-endian or bit-packed
 //! channels, a truncated file, a link outside it.
 //!
+//! **CAN bus logging** (ASAM MDF 4.1 bus logging, as asammdf 8.8 — also
+//! through python-can's `MF4Writer` — CANape and ControlDesk write it):
+//! a channel group flagged *bus event* (CG flags bit 1) holds frames, not
+//! signals. [`read_mdf4_with_frames`] returns them as [`BusFrame`]s in time
+//! order, the same [`Entry`] the candump/ASC/BLF readers give
+//! ([`super::canlog`]), so every frame path of `sbw replay` and
+//! `sbw identify` takes them unchanged:
+//!
+//! | channel | read as |
+//! |---|---|
+//! | master (`t`) | time since the header's start time (the entry's time: start + t) |
+//! | `CAN_DataFrame` / `CAN_RemoteFrame` / `CAN_ErrorFrame` | the group's frame type: the structure channel (data type 10, its members through the composition link), or flat members of that name |
+//! | `.ID` | the id; bit 31 set or `.IDE` ≠ 0: a 29-bit id |
+//! | `.DataLength`, else `.DLC` | the number of data bytes (a remote frame: `.DLC`) |
+//! | `.DataBytes` | a fixed byte array in the record (asammdf: 8 or 64 bytes), or VLSD (64-bit offset into an `SD` block: 32-bit length, bytes) |
+//! | `.BusChannel` | the entry's interface name (the number as text, as the Vector formats give it) |
+//! | `.Dir` | 0 received, 1 transmitted (asammdf's convention) |
+//! | `.EDL` | must be 0: CAN FD frames are refused |
+//!
+//! Refused with an error naming the file, the data group and the record:
+//! a CAN FD frame (`EDL` set or more than 8 data bytes), an 11-bit id above
+//! 0x7FF, `DataBytes` outside the record or its signal data, a negative or
+//! non-finite time; and, as for signals, unsorted and compressed files.
+//! Members are read with checked bit access (unsigned, little-endian, any
+//! bit position, up to 64 bits); no length read from the file sizes an
+//! allocation before it is checked against the bytes the file has.
+//! [`read_mdf4_bytes`] skips bus-logging groups (they are not signals).
+//!
 //! The writer keeps the samples in memory and writes the file at
 //! [`Mdf4Log::finish`]: an MDF4 log is not crash-safe the way the MCAP log
 //! is (log both when a run may be killed).
@@ -45,10 +73,13 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
+use std::time::{Duration, SystemTime};
 
+use super::candump::{Direction, Entry, Payload, CAN_ERR_BUSERROR};
 use super::read::{Format, LogData, ReadError, Series};
 use super::{check_write, Channel, LogError, LogOptions};
+use crate::CanFrame;
+use embedded_can::Frame as _;
 
 /// The SI unit sbw writes for a field, by its name.
 #[must_use]
@@ -395,12 +426,18 @@ impl<'a> Reader<'a> {
 
     /// The records of a data group: a DT, or a DL list of DTs.
     fn data(&self, at: u64, what: &str) -> Result<Vec<u8>, ReadError> {
+        self.data_of(at, b"DT", what)
+    }
+
+    /// A data block of kind `kind` (`DT`: records, `SD`: the signal data of
+    /// a VLSD channel), or a `DL` list of them.
+    fn data_of(&self, at: u64, kind: &[u8; 2], what: &str) -> Result<Vec<u8>, ReadError> {
         if at == 0 {
             return Ok(Vec::new());
         }
         let blk = self.block(at, what)?;
         match &blk.id {
-            b"DT" => Ok(blk.data.to_vec()),
+            id if id == kind => Ok(blk.data.to_vec()),
             b"DL" => {
                 let mut out = Vec::new();
                 let mut next = Some(blk);
@@ -412,7 +449,7 @@ impl<'a> Reader<'a> {
                     }
                     for &l in dl.links.iter().skip(1) {
                         if l != 0 {
-                            out.extend_from_slice(self.expect(l, b"DT", what)?.data);
+                            out.extend_from_slice(self.expect(l, kind, what)?.data);
                         }
                     }
                     next = match dl.links.first() {
@@ -428,8 +465,9 @@ impl<'a> Reader<'a> {
                 String::from_utf8_lossy(&blk.id)
             ))),
             other => Err(self.err(format!(
-                "{what} at byte offset {at}: ##{} is not a data block",
-                String::from_utf8_lossy(other)
+                "{what} at byte offset {at}: ##{} is not a ##{} data block",
+                String::from_utf8_lossy(other),
+                String::from_utf8_lossy(kind)
             ))),
         }
     }
@@ -440,6 +478,21 @@ fn f64_at(d: &[u8], i: usize) -> f64 {
 }
 fn u32_at(d: &[u8], i: usize) -> u32 {
     u32::from_le_bytes(d[i..i + 4].try_into().unwrap_or_default())
+}
+
+/// `bits` bits (1..=64) of `rec` from byte `byte`, bit `bit` on,
+/// little-endian (Intel); `None` when they are not all inside `rec`.
+fn bits_at(rec: &[u8], byte: usize, bit: u8, bits: u32) -> Option<u64> {
+    if bits == 0 || bits > 64 || bit > 7 {
+        return None;
+    }
+    let n = (usize::from(bit) + bits as usize).div_ceil(8);
+    let s = rec.get(byte..byte.checked_add(n)?)?;
+    let v = s
+        .iter()
+        .enumerate()
+        .fold(0u128, |v, (i, b)| v | u128::from(*b) << (8 * i));
+    Some(((v >> bit) & ((1u128 << bits) - 1)) as u64)
 }
 
 /// One channel as found: name, unit, how to read a value from a record.
@@ -481,12 +534,446 @@ impl ChannelSpec {
     }
 }
 
+/// How to read the numeric channel `cn` (named `name`; `cw` names it in
+/// errors) from a record of `data_bytes` bytes plus `inval_bytes`
+/// invalidation bytes.
+fn channel_spec(
+    r: &Reader<'_>,
+    cn: &Block<'_>,
+    cw: &str,
+    name: String,
+    data_bytes: usize,
+    inval_bytes: usize,
+) -> Result<ChannelSpec, ReadError> {
+    let (cn_type, data_type, bit_offset) = (cn.data[0], cn.data[2], cn.data[3]);
+    let byte_offset = u32_at(cn.data, 4) as usize;
+    let bit_count = u32_at(cn.data, 8);
+    let cn_flags = u32_at(cn.data, 12);
+    let inval_pos = u32_at(cn.data, 16);
+    if cn_type != 0 && cn_type != 2 && cn_type != 3 {
+        return Err(r.err(format!(
+            "{cw}: channel type {cn_type} (only fixed-length and master channels)"
+        )));
+    }
+    let ok_type = match data_type {
+        4 => bit_count == 32 || bit_count == 64,
+        0 | 2 => matches!(bit_count, 8 | 16 | 32 | 64),
+        _ => false,
+    };
+    if !ok_type || bit_offset != 0 {
+        return Err(r.err(format!(
+            "{cw}: data type {data_type} with {bit_count} bits at bit offset {bit_offset} \
+             is not supported (little-endian byte-aligned integers and floats only)"
+        )));
+    }
+    let bytes = bit_count as usize / 8;
+    if byte_offset + bytes > data_bytes {
+        return Err(r.err(format!(
+            "{cw}: bytes {byte_offset}..{} outside the {data_bytes}-byte record",
+            byte_offset + bytes
+        )));
+    }
+    let mut unit = r.text(cn.links[6], &format!("{cw}, its unit"))?;
+    let mut linear = (0.0, 1.0);
+    if cn.links[4] != 0 {
+        let cc = r.expect(cn.links[4], b"CC", &format!("{cw}, its conversion"))?;
+        let cc_type = cc.data.first().copied().unwrap_or(255);
+        let vals = if cc.data.len() >= 24 {
+            u16::from_le_bytes([cc.data[6], cc.data[7]]) as usize
+        } else {
+            0
+        };
+        match cc_type {
+            0 => {}
+            1 if vals >= 2 && cc.data.len() >= 24 + 16 => {
+                linear = (f64_at(cc.data, 24), f64_at(cc.data, 32));
+            }
+            t => {
+                return Err(r.err(format!(
+                    "{cw}: conversion type {t} is not supported (identity and linear only)"
+                )))
+            }
+        }
+        if unit.as_deref().is_none_or(str::is_empty) {
+            unit = r.text(cc.links.get(1).copied().unwrap_or(0), cw)?;
+        }
+    }
+    Ok(ChannelSpec {
+        name,
+        unit: unit.filter(|u| !u.is_empty()),
+        master: cn_type == 2 || cn_type == 3,
+        data_type,
+        byte_offset,
+        bytes,
+        linear,
+        inval_bit: (cn_flags & 0x2 != 0 && inval_bytes > 0).then_some(inval_pos),
+    })
+}
+
+/// A channel block with its name (checked long enough to read).
+fn channel<'a>(r: &Reader<'a>, at: u64, what: &str) -> Result<(Block<'a>, String), ReadError> {
+    let cn = r.expect(at, b"CN", &format!("{what}, a channel"))?;
+    if cn.links.len() < 8 || cn.data.len() < 24 {
+        return Err(r.err(format!("{what}: a channel block too short")));
+    }
+    let name = r
+        .text(cn.links[2], &format!("{what}, a channel name"))?
+        .unwrap_or_default();
+    Ok((cn, name))
+}
+
+// ----- bus logging ---------------------------------------------------------
+
+/// What a bus-logging channel group holds, by the name of its structure
+/// channel (ASAM MDF 4.1 bus logging, §"CAN bus logging").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BusKind {
+    /// `CAN_DataFrame`.
+    Data,
+    /// `CAN_RemoteFrame`.
+    Remote,
+    /// `CAN_ErrorFrame`.
+    Error,
+}
+
+impl BusKind {
+    fn of(name: &str) -> Option<Self> {
+        match name.split('.').next().unwrap_or_default() {
+            "CAN_DataFrame" => Some(BusKind::Data),
+            "CAN_RemoteFrame" => Some(BusKind::Remote),
+            "CAN_ErrorFrame" => Some(BusKind::Error),
+            _ => None,
+        }
+    }
+}
+
+/// Where a member of the `CAN_*Frame` structure is in a record.
+#[derive(Clone, Debug)]
+struct Member {
+    byte: usize,
+    bit: u8,
+    bits: u32,
+    /// A VLSD `DataBytes`: the record holds a 64-bit offset into this
+    /// signal data (each entry a 32-bit length, then the bytes).
+    sd: Option<Vec<u8>>,
+}
+
+/// The members sbw reads, by their name after `CAN_DataFrame.`.
+#[derive(Default)]
+struct Members {
+    bus_channel: Option<Member>,
+    id: Option<Member>,
+    ide: Option<Member>,
+    dlc: Option<Member>,
+    data_length: Option<Member>,
+    data_bytes: Option<Member>,
+    dir: Option<Member>,
+    edl: Option<Member>,
+}
+
+/// A frame of a bus-logging group: the frame as the other bus logs give it
+/// ([`Entry`]: time since the epoch from the header's start time plus the
+/// master channel, interface = `BusChannel`, `Dir` 0 = Rx, 1 = Tx), and
+/// where it came from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BusFrame {
+    /// The frame.
+    pub entry: Entry,
+    /// Its data group (0-based, the file's order).
+    pub group: usize,
+    /// Its record in that group (0-based).
+    pub record: usize,
+}
+
+/// Read one bus-logging channel group (CG flag bit 1, "bus event") into
+/// `frames`. See the module docs for what is read and refused.
+fn read_bus_group(
+    r: &Reader<'_>,
+    dg: &Block<'_>,
+    cg: &Block<'_>,
+    what: &str,
+    gi: usize,
+    start: Duration,
+    frames: &mut Vec<BusFrame>,
+) -> Result<(), ReadError> {
+    let cycles = u64::from_le_bytes(cg.data[8..16].try_into().unwrap_or_default());
+    let flags = u16::from_le_bytes([cg.data[16], cg.data[17]]);
+    let data_bytes = u32_at(cg.data, 24) as usize;
+    let inval_bytes = u32_at(cg.data, 28) as usize;
+    let record = data_bytes + inval_bytes;
+    if flags & 1 != 0 {
+        return Err(r.err(format!(
+            "{what}: a bus-logging group stored as a variable-length (VLSD) channel group is \
+             not supported"
+        )));
+    }
+    let mut master: Option<ChannelSpec> = None;
+    let mut kind: Option<(BusKind, String)> = None;
+    let mut m = Members::default();
+    // The top-level channels, then the members of a structure channel
+    // (composition); flat `CAN_DataFrame.ID` channels are read as members
+    // too (older CANape files).
+    let mut todo = vec![cg.links.get(1).copied().unwrap_or(0)];
+    let mut seen = 0usize;
+    while let Some(mut cn_at) = todo.pop() {
+        while cn_at != 0 {
+            seen += 1;
+            if seen > 65_536 {
+                return Err(r.err(format!("{what}: a channel chain that loops")));
+            }
+            let (cn, name) = channel(r, cn_at, what)?;
+            let cw = format!("{what}, channel `{name}`");
+            let (cn_type, data_type) = (cn.data[0], cn.data[2]);
+            let composition = cn.links[1];
+            if cn_type == 2 || cn_type == 3 {
+                master = Some(channel_spec(
+                    r,
+                    &cn,
+                    &cw,
+                    name.clone(),
+                    data_bytes,
+                    inval_bytes,
+                )?);
+            } else if let Some(k) = BusKind::of(&name) {
+                if let Some((k0, n0)) = &kind {
+                    if *k0 != k {
+                        return Err(r.err(format!(
+                            "{cw}: the group mixes `{n0}` and `{name}` (one frame type per group)"
+                        )));
+                    }
+                } else {
+                    kind = Some((k, name.split('.').next().unwrap_or_default().to_string()));
+                }
+                if composition != 0 {
+                    let c = r.block(composition, &format!("{cw}, its structure"))?;
+                    if &c.id != b"CN" {
+                        return Err(r.err(format!(
+                            "{cw}: its composition is ##{}, not a structure of channels (##CN)",
+                            String::from_utf8_lossy(&c.id)
+                        )));
+                    }
+                    todo.push(composition);
+                } else if let Some((_, field)) = name.split_once('.') {
+                    let member = |sd: Option<Vec<u8>>| Member {
+                        byte: u32_at(cn.data, 4) as usize,
+                        bit: cn.data[3],
+                        bits: u32_at(cn.data, 8),
+                        sd,
+                    };
+                    let slot = match field {
+                        "BusChannel" => Some(&mut m.bus_channel),
+                        "ID" => Some(&mut m.id),
+                        "IDE" => Some(&mut m.ide),
+                        "DLC" => Some(&mut m.dlc),
+                        "DataLength" => Some(&mut m.data_length),
+                        "DataBytes" => Some(&mut m.data_bytes),
+                        "Dir" => Some(&mut m.dir),
+                        "EDL" => Some(&mut m.edl),
+                        _ => None,
+                    };
+                    if let Some(slot) = slot {
+                        let sd = match (field, cn_type) {
+                            ("DataBytes", 1) => {
+                                Some(r.data_of(cn.links[5], b"SD", &format!("{cw}, its data"))?)
+                            }
+                            (_, 0) => None,
+                            (_, t) => {
+                                return Err(r.err(format!(
+                                    "{cw}: channel type {t} is not supported here (fixed-length, \
+                                     or VLSD DataBytes)"
+                                )))
+                            }
+                        };
+                        let mb = member(sd);
+                        let ok = if field == "DataBytes" {
+                            mb.bit == 0
+                                && if mb.sd.is_some() {
+                                    mb.bits == 64
+                                } else {
+                                    data_type == 10 && mb.bits % 8 == 0
+                                }
+                        } else {
+                            (data_type == 0 || data_type == 10) && mb.bits <= 64
+                        };
+                        let n = (usize::from(mb.bit) + mb.bits as usize).div_ceil(8);
+                        if !ok
+                            || mb.bits == 0
+                            || mb.byte.checked_add(n).is_none_or(|e| e > data_bytes)
+                        {
+                            return Err(r.err(format!(
+                                "{cw}: data type {data_type}, {} bits at byte {} bit {} is not \
+                                 a layout sbw reads (unsigned little-endian inside the \
+                                 {data_bytes}-byte record; DataBytes a byte array)",
+                                mb.bits, mb.byte, mb.bit
+                            )));
+                        }
+                        *slot = Some(mb);
+                    }
+                }
+            }
+            cn_at = cn.links[0];
+        }
+    }
+    let Some((kind, kind_name)) = kind else {
+        return Err(r.err(format!(
+            "{what}: a bus-logging group without a CAN_DataFrame, CAN_RemoteFrame or \
+             CAN_ErrorFrame channel (only CAN bus logging is read)"
+        )));
+    };
+    let cw = format!("{what} ({kind_name})");
+    let Some(master) = master else {
+        return Err(r.err(format!("{cw}: no master (time) channel")));
+    };
+    let Some(id_m) = m.id.clone() else {
+        return Err(r.err(format!("{cw}: no {kind_name}.ID channel")));
+    };
+    if kind == BusKind::Data && m.data_bytes.is_none() {
+        return Err(r.err(format!("{cw}: no {kind_name}.DataBytes channel")));
+    }
+    if m.data_length.is_none() && m.dlc.is_none() && kind != BusKind::Error {
+        return Err(r.err(format!(
+            "{cw}: neither {kind_name}.DataLength nor {kind_name}.DLC"
+        )));
+    }
+    let data = r.data(dg.links.get(2).copied().unwrap_or(0), what)?;
+    let need = (record as u64).saturating_mul(cycles);
+    if record == 0 || (data.len() as u64) < need {
+        return Err(r.err(format!(
+            "{cw}: {cycles} records of {record} bytes need {need} bytes of data, the file has \
+             {} (truncated?)",
+            data.len()
+        )));
+    }
+    let get = |mb: &Option<Member>, rec: &[u8]| -> Option<u64> {
+        mb.as_ref()
+            .and_then(|x| bits_at(rec, x.byte, x.bit, x.bits))
+    };
+    frames.reserve(cycles as usize);
+    for (i, rec) in data.chunks_exact(record).take(cycles as usize).enumerate() {
+        let at = |msg: String| r.err(format!("{cw}, record {i}: {msg}"));
+        let t = master.value(rec, data_bytes);
+        if !t.is_finite() || t < 0.0 {
+            return Err(at(format!("time {t} s is not a time after the start")));
+        }
+        if get(&m.edl, rec).is_some_and(|e| e != 0) {
+            return Err(at(
+                "a CAN FD frame (EDL set): CAN FD is not supported (sbw speaks classic CAN)".into(),
+            ));
+        }
+        let raw = get(&Some(id_m.clone()), rec).unwrap_or(0);
+        let extended = get(&m.ide, rec).is_some_and(|x| x != 0) || raw & 0x8000_0000 != 0;
+        let id_raw = (raw & 0x1FFF_FFFF) as u32;
+        let id = if extended {
+            embedded_can::ExtendedId::new(id_raw).map(embedded_can::Id::Extended)
+        } else {
+            u16::try_from(id_raw)
+                .ok()
+                .and_then(embedded_can::StandardId::new)
+                .map(embedded_can::Id::Standard)
+        };
+        let Some(id) = id else {
+            return Err(at(format!(
+                "id 0x{id_raw:X} is not an 11-bit id and IDE is not set"
+            )));
+        };
+        let len = get(&m.data_length, rec)
+            .or_else(|| get(&m.dlc, rec))
+            .unwrap_or(0);
+        if len > 8 {
+            return Err(at(format!(
+                "{len} data bytes: more than a classic CAN frame's 8 (CAN FD is not supported)"
+            )));
+        }
+        let len = len as usize;
+        let mut bytes = [0u8; 8];
+        if let Some(db) = &m.data_bytes {
+            let src: &[u8] = match &db.sd {
+                None => &rec[db.byte..db.byte + db.bits as usize / 8],
+                Some(sd) => {
+                    let off = bits_at(rec, db.byte, 0, 64).unwrap_or(u64::MAX);
+                    let n = usize::try_from(off)
+                        .ok()
+                        .and_then(|o| Some((o, sd.get(o..o.checked_add(4)?)?)))
+                        .map(|(o, l)| (o + 4, u32_at(l, 0) as usize));
+                    match n.and_then(|(o, n)| sd.get(o..o.checked_add(n)?)) {
+                        Some(s) => s,
+                        None => {
+                            return Err(at(format!(
+                                "DataBytes at offset {off} outside the {}-byte signal data \
+                                 (truncated?)",
+                                sd.len()
+                            )))
+                        }
+                    }
+                }
+            };
+            if kind != BusKind::Remote {
+                if src.len() < len {
+                    return Err(at(format!(
+                        "{len} data bytes declared, DataBytes holds {}",
+                        src.len()
+                    )));
+                }
+                bytes[..len].copy_from_slice(&src[..len]);
+            }
+        }
+        let payload = match kind {
+            BusKind::Data => match CanFrame::new(id, &bytes[..len]) {
+                Some(f) => Payload::Frame(f),
+                None => return Err(at("not a CAN frame".into())),
+            },
+            BusKind::Remote => {
+                let dlc = get(&m.dlc, rec)
+                    .or_else(|| get(&m.data_length, rec))
+                    .unwrap_or(0);
+                match CanFrame::new_remote(id, dlc.min(8) as usize) {
+                    Some(f) => Payload::Frame(f),
+                    None => return Err(at("not a CAN remote frame".into())),
+                }
+            }
+            BusKind::Error => Payload::ErrorFrame {
+                class: CAN_ERR_BUSERROR,
+                data: bytes,
+                len: len as u8,
+            },
+        };
+        let iface = get(&m.bus_channel, rec).map_or_else(|| "1".to_string(), |c| c.to_string());
+        let direction = match get(&m.dir, rec) {
+            Some(0) => Some(Direction::Rx),
+            Some(_) => Some(Direction::Tx),
+            None => None,
+        };
+        frames.push(BusFrame {
+            entry: Entry {
+                time: start + Duration::from_secs_f64(t),
+                iface,
+                payload,
+                direction,
+            },
+            group: gi,
+            record: i,
+        });
+    }
+    Ok(())
+}
+
 /// Read an MDF4 file held in memory into one [`Series`] per channel group
 /// (topic: the group's acquisition name, else `/group<N>`; fields: the
 /// channel names; times: the master channel). The header comment's
 /// `<e name="key">value</e>` properties become the metadata; each
-/// channel's unit is in the metadata as `unit:<topic>.<name>`.
+/// channel's unit is in the metadata as `unit:<topic>.<name>`. Bus-logging
+/// groups are not signals: [`read_mdf4_with_frames`] reads them.
 pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> {
+    read_mdf4_with_frames(path, bytes).map(|(log, _)| log)
+}
+
+/// [`read_mdf4_bytes`], and the frames of the CAN bus-logging groups
+/// (`CAN_DataFrame`, `CAN_RemoteFrame`, `CAN_ErrorFrame`), merged in time
+/// order (a stable sort: frames at the same time keep the file's order).
+pub fn read_mdf4_with_frames(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<(LogData, Vec<BusFrame>), ReadError> {
     let r = Reader { path, b: bytes };
     if bytes.len() < 64 || &bytes[..8] != b"MDF     " {
         return Err(r.err("not an MDF file (no `MDF     ` identification block)".into()));
@@ -498,6 +985,13 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
         )));
     }
     let hd = r.expect(64, b"HD", "the header block")?;
+    let start = Duration::from_nanos(
+        hd.data
+            .get(..8)
+            .and_then(|b| b.try_into().ok())
+            .map_or(0, u64::from_le_bytes),
+    );
+    let mut frames = Vec::new();
     let mut metadata = BTreeMap::new();
     let comment_at = hd.links.get(5).copied().unwrap_or(0);
     if comment_at != 0 {
@@ -551,6 +1045,16 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
         }
         let cycles = u64::from_le_bytes(cg.data[8..16].try_into().unwrap_or_default());
         let flags = u16::from_le_bytes([cg.data[16], cg.data[17]]);
+        if flags & 0x2 != 0 {
+            // Bus event (bus logging): frames, not signals.
+            read_bus_group(&r, &dg, &cg, &what, gi, start, &mut frames)?;
+            dg_at = dg.links[0];
+            gi += 1;
+            if gi > 100_000 {
+                return Err(r.err("a data-group chain that loops".into()));
+            }
+            continue;
+        }
         if flags & 1 != 0 {
             return Err(r.err(format!(
                 "{what}: a variable-length (VLSD) channel group is not supported"
@@ -578,80 +1082,9 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
             if specs.len() > 65_536 {
                 return Err(r.err(format!("{what}: a channel chain that loops")));
             }
-            let cn = r.expect(cn_at, b"CN", &format!("{what}, a channel"))?;
-            if cn.links.len() < 8 || cn.data.len() < 24 {
-                return Err(r.err(format!("{what}: a channel block too short")));
-            }
-            let name = r
-                .text(cn.links[2], &format!("{what}, a channel name"))?
-                .unwrap_or_default();
+            let (cn, name) = channel(&r, cn_at, &what)?;
             let cw = format!("{what}, channel `{name}`");
-            if cn.data.len() < 24 || cn.links.len() < 8 {
-                return Err(r.err(format!("{cw}: channel block too short")));
-            }
-            let (cn_type, data_type, bit_offset) = (cn.data[0], cn.data[2], cn.data[3]);
-            let byte_offset = u32_at(cn.data, 4) as usize;
-            let bit_count = u32_at(cn.data, 8);
-            let cn_flags = u32_at(cn.data, 12);
-            let inval_pos = u32_at(cn.data, 16);
-            if cn_type != 0 && cn_type != 2 && cn_type != 3 {
-                return Err(r.err(format!(
-                    "{cw}: channel type {cn_type} (only fixed-length and master channels)"
-                )));
-            }
-            let ok_type = match data_type {
-                4 => bit_count == 32 || bit_count == 64,
-                0 | 2 => matches!(bit_count, 8 | 16 | 32 | 64),
-                _ => false,
-            };
-            if !ok_type || bit_offset != 0 {
-                return Err(r.err(format!(
-                    "{cw}: data type {data_type} with {bit_count} bits at bit offset {bit_offset} \
-                     is not supported (little-endian byte-aligned integers and floats only)"
-                )));
-            }
-            let bytes = bit_count as usize / 8;
-            if byte_offset + bytes > data_bytes {
-                return Err(r.err(format!(
-                    "{cw}: bytes {byte_offset}..{} outside the {data_bytes}-byte record",
-                    byte_offset + bytes
-                )));
-            }
-            let mut unit = r.text(cn.links[6], &format!("{cw}, its unit"))?;
-            let mut linear = (0.0, 1.0);
-            if cn.links[4] != 0 {
-                let cc = r.expect(cn.links[4], b"CC", &format!("{cw}, its conversion"))?;
-                let cc_type = cc.data.first().copied().unwrap_or(255);
-                let vals = if cc.data.len() >= 24 {
-                    u16::from_le_bytes([cc.data[6], cc.data[7]]) as usize
-                } else {
-                    0
-                };
-                match cc_type {
-                    0 => {}
-                    1 if vals >= 2 && cc.data.len() >= 24 + 16 => {
-                        linear = (f64_at(cc.data, 24), f64_at(cc.data, 32));
-                    }
-                    t => {
-                        return Err(r.err(format!(
-                            "{cw}: conversion type {t} is not supported (identity and linear only)"
-                        )))
-                    }
-                }
-                if unit.as_deref().is_none_or(str::is_empty) {
-                    unit = r.text(cc.links.get(1).copied().unwrap_or(0), &cw)?;
-                }
-            }
-            specs.push(ChannelSpec {
-                name,
-                unit: unit.filter(|u| !u.is_empty()),
-                master: cn_type == 2 || cn_type == 3,
-                data_type,
-                byte_offset,
-                bytes,
-                linear,
-                inval_bit: (cn_flags & 0x2 != 0 && inval_bytes > 0).then_some(inval_pos),
-            });
+            specs.push(channel_spec(&r, &cn, &cw, name, data_bytes, inval_bytes)?);
             cn_at = cn.links[0];
         }
         let data = r.data(dg.links.get(2).copied().unwrap_or(0), &what)?;
@@ -704,12 +1137,16 @@ pub fn read_mdf4_bytes(path: &Path, bytes: &[u8]) -> Result<LogData, ReadError> 
             return Err(r.err("a data-group chain that loops".into()));
         }
     }
-    Ok(LogData {
-        path: path.to_path_buf(),
-        format: Format::Mdf4,
-        metadata,
-        topics,
-    })
+    frames.sort_by_key(|f: &BusFrame| f.entry.time);
+    Ok((
+        LogData {
+            path: path.to_path_buf(),
+            format: Format::Mdf4,
+            metadata,
+            topics,
+        },
+        frames,
+    ))
 }
 
 // ----- finding θ_mot, M_tb, M_mot --------------------------------------------
@@ -939,6 +1376,215 @@ mod tests {
         resolve_sbw_signals(&mut log, None).unwrap();
         assert_eq!(log.signal("/command", "m_mot").unwrap().1[2], -2e-3);
         std::fs::remove_file(&path).unwrap();
+    }
+
+    /// A bus-logging file laid out as asammdf 8.8 writes one (CG flags
+    /// bus event | plain bus event; the `CAN_DataFrame` structure channel,
+    /// data type 10, its members at the byte offsets asammdf uses), one
+    /// group of data frames and one of remote frames.
+    fn bus_file(data: &[(f64, u32, bool, &[u8])], remote: &[(f64, u32, u8)]) -> Vec<u8> {
+        let mut b = Blocks { buf: Vec::new() };
+        b.buf.extend_from_slice(b"MDF     4.10    sbw     ");
+        b.buf.extend_from_slice(&[0; 4]);
+        b.buf.extend_from_slice(&410u16.to_le_bytes());
+        b.buf.resize(64, 0);
+        let mut hd_data = 1_700_000_000_000_000_000u64.to_le_bytes().to_vec();
+        hd_data.extend_from_slice(&[0; 24]);
+        let hd = b.block(b"HD", &[0; 6], &hd_data);
+        let cn =
+            |b: &mut Blocks, name: &str, kind: u8, dt: u8, byte: u32, bits: u32, flags: u32| {
+                let tx = b.text(b"TX", name);
+                let mut d = vec![kind, u8::from(kind == 2), dt, 0];
+                d.extend_from_slice(&byte.to_le_bytes());
+                d.extend_from_slice(&bits.to_le_bytes());
+                d.extend_from_slice(&flags.to_le_bytes());
+                d.extend_from_slice(&[0; 56]);
+                b.block(b"CN", &[0, 0, tx, 0, 0, 0, 0, 0], &d)
+            };
+        let mut prev_dg = None;
+        for (frame, rows) in [
+            ("CAN_DataFrame", data.len()),
+            ("CAN_RemoteFrame", remote.len()),
+        ] {
+            let members: &[(&str, u8, u32, u32)] = if frame == "CAN_DataFrame" {
+                &[
+                    ("BusChannel", 0, 8, 8),
+                    ("ID", 0, 9, 32),
+                    ("IDE", 0, 13, 8),
+                    ("DLC", 0, 14, 8),
+                    ("DataLength", 0, 15, 8),
+                    ("DataBytes", 10, 16, 64),
+                    ("Dir", 0, 24, 8),
+                ]
+            } else {
+                &[
+                    ("BusChannel", 0, 8, 8),
+                    ("ID", 0, 9, 32),
+                    ("IDE", 0, 13, 8),
+                    ("DLC", 0, 14, 8),
+                    ("DataLength", 0, 15, 8),
+                    ("Dir", 0, 16, 8),
+                ]
+            };
+            let record: u32 = if frame == "CAN_DataFrame" { 25 } else { 17 };
+            let dg = b.block(b"DG", &[0; 4], &[0; 8]);
+            match prev_dg {
+                None => b.patch(hd, 0, dg),
+                Some(p) => b.patch(p, 0, dg),
+            }
+            prev_dg = Some(dg);
+            let mut cg_data = 0u64.to_le_bytes().to_vec();
+            cg_data.extend_from_slice(&(rows as u64).to_le_bytes());
+            cg_data.extend_from_slice(&6u16.to_le_bytes());
+            cg_data.extend_from_slice(&[0; 6]);
+            cg_data.extend_from_slice(&(record - 8 + 8).to_le_bytes());
+            cg_data.extend_from_slice(&0u32.to_le_bytes());
+            let acq = b.text(b"TX", "CAN");
+            let cg = b.block(b"CG", &[0, 0, acq, 0, 0, 0], &cg_data);
+            b.patch(dg, 1, cg);
+            let t = cn(&mut b, "t", 2, 4, 0, 64, 0);
+            b.patch(cg, 1, t);
+            let top = cn(&mut b, frame, 0, 10, 8, 8 * (record - 8), 0x400);
+            b.patch(t, 0, top);
+            let mut prev: Option<u64> = None;
+            for (name, dt, byte, bits) in members {
+                let c = cn(
+                    &mut b,
+                    &format!("{frame}.{name}"),
+                    0,
+                    *dt,
+                    *byte,
+                    *bits,
+                    0x400,
+                );
+                match prev {
+                    None => b.patch(top, 1, c),
+                    Some(p) => b.patch(p, 0, c),
+                }
+                prev = Some(c);
+            }
+            let mut recs = Vec::new();
+            if frame == "CAN_DataFrame" {
+                for (t, id, ext, bytes) in data {
+                    recs.extend_from_slice(&t.to_le_bytes());
+                    recs.push(1);
+                    recs.extend_from_slice(
+                        &(id | if *ext { 0x8000_0000 } else { 0 }).to_le_bytes(),
+                    );
+                    recs.extend_from_slice(&[u8::from(*ext), bytes.len() as u8, bytes.len() as u8]);
+                    let mut d = [0u8; 8];
+                    d[..bytes.len()].copy_from_slice(bytes);
+                    recs.extend_from_slice(&d);
+                    recs.push(1);
+                }
+            } else {
+                for (t, id, dlc) in remote {
+                    recs.extend_from_slice(&t.to_le_bytes());
+                    recs.push(1);
+                    recs.extend_from_slice(&id.to_le_bytes());
+                    recs.extend_from_slice(&[0, *dlc, 0, 0]);
+                }
+            }
+            let dt = b.block(b"DT", &[], &recs);
+            b.patch(dg, 2, dt);
+        }
+        b.buf
+    }
+
+    fn bus_sample() -> Vec<u8> {
+        bus_file(
+            &[
+                (0.001, 0x211, false, &[1, 2, 3, 4, 5, 6, 7, 8]),
+                (0.003, 0x1234_5678, true, &[9]),
+                (0.004, 0x0F0, false, &[]),
+            ],
+            &[(0.002, 0x209, 8)],
+        )
+    }
+
+    #[test]
+    fn reads_can_bus_logging() {
+        let path = Path::new("bus.mf4");
+        let (log, frames) = read_mdf4_with_frames(path, &bus_sample()).unwrap();
+        assert!(log.topics.is_empty());
+        let got: Vec<(u64, Option<CanFrame>, &str, usize)> = frames
+            .iter()
+            .map(|f| {
+                (
+                    f.entry.time.as_micros() as u64 - 1_700_000_000_000_000,
+                    f.entry.frame().copied(),
+                    f.entry.iface.as_str(),
+                    f.group,
+                )
+            })
+            .collect();
+        use embedded_can::{ExtendedId, Id, StandardId};
+        let std = |id| Id::Standard(StandardId::new(id).unwrap());
+        assert_eq!(
+            got,
+            vec![
+                (
+                    1000,
+                    CanFrame::standard(0x211, &[1, 2, 3, 4, 5, 6, 7, 8]),
+                    "1",
+                    0
+                ),
+                (2000, CanFrame::new_remote(std(0x209), 8), "1", 1),
+                (
+                    3000,
+                    CanFrame::new(Id::Extended(ExtendedId::new(0x1234_5678).unwrap()), &[9]),
+                    "1",
+                    0
+                ),
+                (4000, CanFrame::standard(0x0F0, &[]), "1", 0),
+            ]
+        );
+        assert_eq!(frames[0].entry.direction, Some(Direction::Tx));
+        assert_eq!(frames[2].record, 1);
+    }
+
+    #[test]
+    fn bus_logging_refusals_name_the_group() {
+        let path = Path::new("bus.mf4");
+        let mut b = bus_sample();
+        // CAN FD: 12 data bytes in the first record's DataLength.
+        let dt = b.windows(4).rposition(|w| w == b"##DT").unwrap();
+        let dt = b.windows(4).take(dt).rposition(|w| w == b"##DT").unwrap();
+        b[dt + 24 + 15] = 12;
+        let e = read_mdf4_with_frames(path, &b).unwrap_err().to_string();
+        assert!(
+            e.contains("bus.mf4") && e.contains("data group 0 (CAN_DataFrame), record 0"),
+            "{e}"
+        );
+        assert!(e.contains("CAN FD"), "{e}");
+        // A standard id above 0x7FF without IDE.
+        let mut b = bus_sample();
+        b[dt + 24 + 9..dt + 24 + 13].copy_from_slice(&0x800u32.to_le_bytes());
+        let e = read_mdf4_with_frames(path, &b).unwrap_err().to_string();
+        assert!(e.contains("id 0x800"), "{e}");
+    }
+
+    #[test]
+    fn damaged_bus_logging_never_panics() {
+        let path = Path::new("bus.mf4");
+        let bytes = bus_sample();
+        // The last block ends before the file's alignment padding.
+        let last = bytes.windows(4).rposition(|w| w == b"##DT").unwrap();
+        let end =
+            last + u64::from_le_bytes(bytes[last + 8..last + 16].try_into().unwrap()) as usize;
+        for i in 0..bytes.len() {
+            for x in [0x01u8, 0x80, 0xFF] {
+                let mut b = bytes.clone();
+                b[i] ^= x;
+                let _ = read_mdf4_with_frames(path, &b);
+            }
+            if i < end {
+                assert!(
+                    read_mdf4_with_frames(path, &bytes[..i]).is_err(),
+                    "cut at {i}"
+                );
+            }
+        }
     }
 
     #[test]
