@@ -7,6 +7,7 @@
 //! |---|---|---|
 //! | [`frame`] | [`CanFrame`], a `Copy` classic CAN frame implementing [`embedded_can::Frame`] | no |
 //! | [`codec`] | SENSO-Wheel, ODrive CANSimple and torque-sensor frames ⇄ SI values | no |
+//! | `dbc` | a small DBC reader (`BO_`/`SG_`, Intel/Motorola, signed, float): bus frames → physical values; sbw's three DBC files embedded | yes |
 //! | [`e2e`] | AUTOSAR E2E Profile 11: CRC-8 SAE J1850, alive counter, receiver classification | no |
 //! | [`status`] | what the drive and the bus report: power state, drive fault, feedback sample, bus fault kind | no |
 //! | [`supervisor`] | timeouts, E2E, plausibility, drive errors → latched trip, torque ramp, disable | no |
@@ -47,6 +48,8 @@ pub use embedded_can;
 pub use embedded_can::{ExtendedId, Frame as EmbeddedFrame, Id, StandardId};
 
 pub mod codec;
+#[cfg(feature = "std")]
+pub mod dbc;
 pub mod e2e;
 pub mod frame;
 pub mod status;
