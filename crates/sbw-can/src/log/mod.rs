@@ -14,7 +14,8 @@
 //! | [`blf`] | Vector BLF binary logs: writer and offset-naming parser |
 //! | [`calendar`] | UTC dates of Unix times for the ASC and BLF headers |
 //! | [`read`] | reading MCAP, CSV and MDF4 logs back into signals |
-//! | [`mdf4`] | ASAM MDF 4 (`.mf4`): writer and reader of sorted, uncompressed numeric channels |
+//! | [`mdf4`] | ASAM MDF 4 (`.mf4`): writer and reader of sorted, uncompressed numeric channels, reader of CAN bus logging |
+//! | [`bus_signals`] | θ_mot, M_tb, M_mot from a bus log's frames decoded with DBC files (one sample per drive command frame) |
 //! | [`guard`] | the record-length guard of the MCAP reader |
 //! | [`recover`] | completing an MCAP log that was cut off |
 //!
@@ -50,6 +51,7 @@ macro_rules! create_with_default_options {
 
 pub mod asc;
 pub mod blf;
+pub mod bus_signals;
 pub mod calendar;
 pub mod candump;
 pub mod canlog;
