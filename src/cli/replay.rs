@@ -1,7 +1,19 @@
 //! `sbw replay FILE`: decode a bus log (`candump -L` `.log`, Vector
-//! `.asc` or `.blf`, by extension: [`sbw::can::log::canlog`]) with the
+//! `.asc` or `.blf`, by extension: [`sbw::can::log::canlog`]; or the CAN
+//! bus-logging groups of an MDF4 file, [`sbw::can::log::mdf4`]) with the
 //! same codecs the runtime uses, summarise it, and optionally write the
-//! decoded signals.
+//! decoded signals. The frames of an MDF4 file take exactly the path of a
+//! candump/ASC/BLF log's (same summary, same `--out` rows, `--frames`
+//! conversion); their position is `data group G, record R` and the `line`
+//! column their index from 1 in time order. An MDF4 file without
+//! bus-logging groups has its signals summarised instead.
+//!
+//! `--dbc FILE` (repeatable) decodes with those DBC files
+//! ([`sbw::can::dbc`]) instead of the codecs: `message` and `signal` are
+//! the DBC's names, values in the DBC's units, an id the files do not have
+//! is an unknown id, a frame whose length is not its message's is a decode
+//! error; a log none of whose frames the files describe is an error naming
+//! the first frame, the files and the log's ids (a wrong DBC).
 //!
 //! Every frame is accounted for: decoded, a decode error (counted per id,
 //! the first one quoted with its line or byte offset), an unknown id
@@ -21,10 +33,12 @@ use clap::Args;
 use sbw::can::codec::odrive::{self, NodeId};
 use sbw::can::codec::sensowheel::{self, Mode};
 use sbw::can::codec::torque_sensor::{TorqueSensorConfig, TorqueSensorReceiver};
+use sbw::can::dbc::Dbc;
 use sbw::can::driver::DriveKind;
 use sbw::can::e2e::E2eStatus;
-use sbw::can::log::candump::Payload;
+use sbw::can::log::candump::{Entry, Payload};
 use sbw::can::log::canlog::{CanLogReader, CanLogWriter, Position};
+use sbw::can::log::mdf4::BusFrame;
 use sbw::can::{CanFrame, DecodeError};
 
 use super::run::motor_parser;
@@ -33,9 +47,10 @@ use super::Error;
 /// Arguments of `sbw replay`.
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// The bus log to decode: `candump -L` (`.log`), Vector ASC (`.asc`)
-    /// or Vector BLF (`.blf`); or an MDF4 measurement (`.mf4`), whose
-    /// signals are summarised.
+    /// The bus log to decode: `candump -L` (`.log`), Vector ASC (`.asc`),
+    /// Vector BLF (`.blf`), or an MDF4 file (`.mf4`) with CAN bus logging
+    /// (decoded like the others); an MDF4 measurement of signals is
+    /// summarised.
     pub file: PathBuf,
     /// The drive protocol on the bus.
     #[arg(
@@ -64,6 +79,52 @@ pub struct ReplayArgs {
     /// for `sbw identify --channel-map`).
     #[arg(long, value_name = "FILE.toml")]
     pub channel_map: Option<PathBuf>,
+    /// Decode with this DBC file instead of sbw's codecs (repeatable; the
+    /// rows carry the DBC's message and signal names and units).
+    #[arg(long, value_name = "FILE.dbc")]
+    pub dbc: Vec<PathBuf>,
+}
+
+/// Where the frames come from: a bus log, or the bus-logging groups of an
+/// MDF4 file (already read, in time order).
+enum Input {
+    Log(CanLogReader),
+    Mdf4(std::vec::IntoIter<BusFrame>),
+}
+
+impl Iterator for Input {
+    type Item = Result<(Position, Entry), String>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        match self {
+            Input::Log(r) => r.next().map(|x| x.map_err(|e| e.to_string())),
+            Input::Mdf4(it) => it.next().map(|f| {
+                Ok((
+                    Position::Record {
+                        group: f.group,
+                        record: f.record,
+                    },
+                    f.entry,
+                ))
+            }),
+        }
+    }
+}
+
+impl Input {
+    fn skipped(&self) -> (u64, Option<String>) {
+        match self {
+            Input::Log(r) => r.skipped(),
+            Input::Mdf4(_) => (0, None),
+        }
+    }
+
+    fn format_name(&self) -> &'static str {
+        match self {
+            Input::Log(r) => r.format().name(),
+            Input::Mdf4(_) => "MDF4",
+        }
+    }
 }
 
 /// `sbw replay FILE.mf4`: an MDF4 measurement holds signals, not frames:
@@ -146,8 +207,8 @@ fn replay_mdf4(args: &ReplayArgs) -> Result<(), Error> {
 
 /// One decoded message: its name and (signal, value) pairs.
 struct Decoded {
-    message: &'static str,
-    signals: Vec<(&'static str, f64)>,
+    message: String,
+    signals: Vec<(String, f64)>,
 }
 
 fn flag(b: bool) -> f64 {
@@ -161,6 +222,8 @@ fn flag(b: bool) -> f64 {
 /// What a frame is, by id, before decoding.
 enum Kind {
     Known(&'static str),
+    /// Message `.1` of DBC file `.0`.
+    Dbc(usize, usize),
     Unknown,
 }
 
@@ -170,10 +233,24 @@ struct Decoder {
     sensor: TorqueSensorReceiver,
     sensor_id: u32,
     e2e: BTreeMap<&'static str, u64>,
+    /// `--dbc`: decode with these instead of the codecs.
+    dbcs: Vec<Dbc>,
 }
 
 impl Decoder {
     fn kind(&self, f: &CanFrame) -> Kind {
+        if !self.dbcs.is_empty() {
+            for (di, d) in self.dbcs.iter().enumerate() {
+                if let Some(mi) = d
+                    .messages
+                    .iter()
+                    .position(|m| m.id == f.raw_id() && m.extended == f.is_extended())
+                {
+                    return Kind::Dbc(di, mi);
+                }
+            }
+            return Kind::Unknown;
+        }
         if f.is_extended() {
             return Kind::Unknown;
         }
@@ -204,6 +281,44 @@ impl Decoder {
                 _ => Kind::Unknown,
             },
         }
+    }
+
+    /// The name of a known frame's message.
+    fn name(&self, kind: &Kind, f: &CanFrame) -> Option<String> {
+        match kind {
+            Kind::Known(m) => Some((*m).to_string()),
+            Kind::Dbc(d, m) => {
+                let name = &self.dbcs[*d].messages[*m].name;
+                Some(if f.is_remote_frame() {
+                    format!("{name} (remote)")
+                } else {
+                    name.clone()
+                })
+            }
+            Kind::Unknown => None,
+        }
+    }
+
+    /// Decode with DBC file `d`'s message `m` (a remote frame: no values).
+    fn decode_dbc(&self, d: usize, m: usize, f: &CanFrame) -> Result<Decoded, String> {
+        let (dbc, msg) = (&self.dbcs[d], &self.dbcs[d].messages[m]);
+        let message = self.name(&Kind::Dbc(d, m), f).unwrap_or_default();
+        if f.is_remote_frame() {
+            return Ok(Decoded {
+                message,
+                signals: Vec::new(),
+            });
+        }
+        let values = msg
+            .decode(f.data())
+            .map_err(|e| format!("{e} ({} line {}: {})", dbc.name, msg.line, msg.name))?;
+        Ok(Decoded {
+            message,
+            signals: values
+                .into_iter()
+                .map(|(n, v)| (n.to_string(), v))
+                .collect(),
+        })
     }
 
     fn decode(&mut self, message: &'static str, f: &CanFrame) -> Result<Decoded, String> {
@@ -305,13 +420,19 @@ impl Decoder {
             }
             other => return Err(format!("no decoder for {other}")),
         };
-        Ok(Decoded { message, signals })
+        Ok(Decoded {
+            message: message.to_string(),
+            signals: signals
+                .into_iter()
+                .map(|(n, v)| (n.to_string(), v))
+                .collect(),
+        })
     }
 }
 
 #[derive(Default)]
 struct IdStats {
-    message: Option<&'static str>,
+    message: Option<String>,
     frames: u64,
     errors: u64,
     first_error: Option<(Position, String)>,
@@ -331,17 +452,44 @@ fn secs(d: Duration) -> String {
 
 /// Run `sbw replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), Error> {
-    if args
+    let mut input = if args
         .file
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("mf4"))
     {
-        return replay_mdf4(args);
-    }
-    if args.channel_map.is_some() {
-        return Err("--channel-map applies to MDF4 (.mf4) files".into());
-    }
+        let bytes = std::fs::read(&args.file)
+            .map_err(|e| format!("{}: cannot read: {e}", args.file.display()))?;
+        let (_, frames) = sbw::can::log::mdf4::read_mdf4_with_frames(&args.file, &bytes)?;
+        if frames.is_empty() {
+            if !args.dbc.is_empty() {
+                return Err(format!(
+                    "{}: no CAN bus logging in this MDF4 file: --dbc applies to frames",
+                    args.file.display()
+                )
+                .into());
+            }
+            return replay_mdf4(args);
+        }
+        if args.channel_map.is_some() {
+            return Err(format!(
+                "{}: CAN bus logging: --channel-map applies to MDF4 signals",
+                args.file.display()
+            )
+            .into());
+        }
+        Input::Mdf4(frames.into_iter())
+    } else {
+        if args.channel_map.is_some() {
+            return Err("--channel-map applies to MDF4 (.mf4) files".into());
+        }
+        Input::Log(CanLogReader::open(&args.file).map_err(|e| e.to_string())?)
+    };
+    let dbcs = args
+        .dbc
+        .iter()
+        .map(|p| Dbc::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let node_raw = match (args.motor, args.node_id) {
         (DriveKind::SensoWheel, Some(_)) => {
             return Err("--node-id applies to --motor odrive only".into())
@@ -350,7 +498,6 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     };
     let node = NodeId::new(node_raw)
         .ok_or_else(|| format!("--node-id {node_raw} outside 0..={}", NodeId::MAX))?;
-    let mut input = CanLogReader::open(&args.file).map_err(|e| e.to_string())?;
     let sensor_cfg = TorqueSensorConfig::DEFAULT;
     let mut decoder = Decoder {
         motor: args.motor,
@@ -358,7 +505,9 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
         sensor: TorqueSensorReceiver::new(sensor_cfg).map_err(|e| e.to_string())?,
         sensor_id: u32::from(sensor_cfg.id.as_raw()),
         e2e: BTreeMap::new(),
+        dbcs,
     };
+    let mut first_frame: Option<CanFrame> = None;
     let mut csv = match &args.out {
         Some(p) => {
             let f = File::create(p).map_err(|e| format!("{}: cannot create: {e}", p.display()))?;
@@ -378,7 +527,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     let mut frames_out: Option<(CanLogWriter, Duration)> = None;
     let mut index = 0usize;
     for item in input.by_ref() {
-        let (pos, entry) = item.map_err(|e| e.to_string())?;
+        let (pos, entry) = item?;
         index += 1;
         if let Some(path) = &args.frames {
             if frames_out.is_none() {
@@ -409,7 +558,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
         }
         let line = match pos {
             Position::Line(l) => l,
-            Position::Offset(_) => index,
+            Position::Offset(_) | Position::Record { .. } => index,
         };
         *ifaces.entry(entry.iface.clone()).or_default() += 1;
         let t = entry.time;
@@ -425,15 +574,24 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
             }
         };
         frames += 1;
+        if first_frame.is_none() && !f.is_remote_frame() {
+            first_frame = Some(f);
+        }
         let stats = by_id
             .entry((f.is_extended(), f.raw_id(), f.is_remote_frame()))
             .or_default();
         stats.frames += 1;
-        let Kind::Known(message) = decoder.kind(&f) else {
+        let kind = decoder.kind(&f);
+        let Some(name) = decoder.name(&kind, &f) else {
             continue;
         };
-        stats.message = Some(message);
-        match decoder.decode(message, &f) {
+        stats.message = Some(name);
+        let decoded = match kind {
+            Kind::Known(message) => decoder.decode(message, &f),
+            Kind::Dbc(d, m) => decoder.decode_dbc(d, m, &f),
+            Kind::Unknown => continue,
+        };
+        match decoded {
             Ok(d) => {
                 if let Some((path, w)) = &mut csv {
                     let t0 = span.map(|s| s.0).unwrap_or(t);
@@ -476,6 +634,18 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     if let Some((path, mut w)) = csv.take() {
         w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
     }
+    if !decoder.dbcs.is_empty() && by_id.values().all(|s| s.message.is_none()) {
+        if let Some(f) = first_frame {
+            // A wrong DBC: it describes none of the log's frames.
+            let ids = by_id.keys().map(|(e, i, _)| (*e, *i)).collect();
+            return Err(format!(
+                "{}: {}",
+                args.file.display(),
+                sbw::can::log::bus_signals::unmatched(&decoder.dbcs, &f, &ids)
+            )
+            .into());
+        }
+    }
 
     let mut out = std::io::stdout().lock();
     let ifaces: Vec<String> = ifaces
@@ -499,7 +669,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
         write!(
             out,
             "{skipped} {} records that are not CAN frames skipped",
-            input.format().name()
+            input.format_name()
         )?;
         if let Some(at) = first_skipped {
             write!(out, " (first at {at})")?;
@@ -524,7 +694,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
         if *remote {
             idt.push_str(" RTR");
         }
-        let name = s.message.unwrap_or("(unknown id)");
+        let name = s.message.as_deref().unwrap_or("(unknown id)");
         if s.message.is_none() {
             unknown_ids.insert((*ext, *id));
             unknown_frames += s.frames;

@@ -209,6 +209,22 @@ struct Source<'a> {
     how: String,
 }
 
+/// The message of a log none of whose frames the DBC files describe:
+/// `frame 0x211 (8 bytes): no message in a.dbc has this id; ids in the
+/// log: 0x200, 0x211` (`first`: the log's first data frame, `ids`: every
+/// (extended, id) of the log).
+#[must_use]
+pub fn unmatched(dbcs: &[Dbc], first: &crate::CanFrame, ids: &BTreeSet<(bool, u32)>) -> String {
+    let ids: Vec<String> = ids.iter().map(|(e, i)| id_text(*i, *e)).collect();
+    format!(
+        "frame {} ({} bytes): no message in {} has this id; ids in the log: {}",
+        id_text(first.raw_id(), first.is_extended()),
+        first.data().len(),
+        dbc_names(dbcs),
+        ids.join(", ")
+    )
+}
+
 /// Check that the DBC files describe the log at all: some data frame's id
 /// is a message of theirs. Otherwise the error names the first frame, the
 /// DBC files and the log's ids (a wrong DBC).
@@ -225,15 +241,8 @@ pub fn check_dbcs_match(path: &Path, frames: &[Entry], dbcs: &[Dbc]) -> Result<(
         return Ok(());
     }
     let ids: BTreeSet<(bool, u32)> = data.iter().map(|f| (f.is_extended(), f.raw_id())).collect();
-    let ids: Vec<String> = ids.iter().map(|(e, i)| id_text(*i, *e)).collect();
     let message = match data.first() {
-        Some(f) => format!(
-            "frame {} ({} bytes): no message in {} has this id; ids in the log: {}",
-            id_text(f.raw_id(), f.is_extended()),
-            f.data().len(),
-            dbc_names(dbcs),
-            ids.join(", ")
-        ),
+        Some(f) => unmatched(dbcs, f, &ids),
         None => "no CAN data frames in the log".to_string(),
     };
     Err(ReadError::Mdf4 {

@@ -86,6 +86,13 @@ pub enum Position {
     Line(usize),
     /// A byte offset in a BLF file.
     Offset(Offset),
+    /// A record of an MDF4 bus-logging data group (both 0-based).
+    Record {
+        /// The data group.
+        group: usize,
+        /// The record in it.
+        record: usize,
+    },
 }
 
 impl fmt::Display for Position {
@@ -93,6 +100,9 @@ impl fmt::Display for Position {
         match self {
             Position::Line(l) => write!(f, "line {l}"),
             Position::Offset(o) => write!(f, "{o}"),
+            Position::Record { group, record } => {
+                write!(f, "data group {group}, record {record}")
+            }
         }
     }
 }

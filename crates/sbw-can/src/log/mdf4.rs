@@ -48,8 +48,8 @@
 //!
 //! Refused with an error naming the file, the data group and the record:
 //! a CAN FD frame (`EDL` set or more than 8 data bytes), an 11-bit id above
-//! 0x7FF, `DataBytes` outside the record or its signal data, a negative or
-//! non-finite time; and, as for signals, unsorted and compressed files.
+//! 0x7FF, `DataBytes` outside the record or its signal data, a time before
+//! 1970 or not finite; and, as for signals, unsorted and compressed files.
 //! Members are read with checked bit access (unsigned, little-endian, any
 //! bit position, up to 64 bits); no length read from the file sizes an
 //! allocation before it is checked against the bytes the file has.
@@ -852,9 +852,19 @@ fn read_bus_group(
     for (i, rec) in data.chunks_exact(record).take(cycles as usize).enumerate() {
         let at = |msg: String| r.err(format!("{cw}, record {i}: {msg}"));
         let t = master.value(rec, data_bytes);
-        if !t.is_finite() || t < 0.0 {
-            return Err(at(format!("time {t} s is not a time after the start")));
-        }
+        // Since the epoch: the start time plus t (t may be negative, as
+        // python-can writes frames stamped before the file's start).
+        let ns = (t * 1e9).round();
+        let time = (ns.is_finite() && ns.abs() < 1e19)
+            .then(|| start.as_nanos() as i128 + ns as i128)
+            .and_then(|n| u64::try_from(n).ok())
+            .map(Duration::from_nanos);
+        let Some(time) = time else {
+            return Err(at(format!(
+                "time {t} s (from the start at {} s) is not a time after 1970",
+                start.as_secs()
+            )));
+        };
         if get(&m.edl, rec).is_some_and(|e| e != 0) {
             return Err(at(
                 "a CAN FD frame (EDL set): CAN FD is not supported (sbw speaks classic CAN)".into(),
@@ -945,7 +955,7 @@ fn read_bus_group(
         };
         frames.push(BusFrame {
             entry: Entry {
-                time: start + Duration::from_secs_f64(t),
+                time,
                 iface,
                 payload,
                 direction,
