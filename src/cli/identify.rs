@@ -21,6 +21,17 @@
 //! `--channel-map` ([`load_channel_map`]: the file's channel names, their
 //! units and the scaling to SI); see `sbw::can::log::mdf4`.
 //!
+//! A **bus log** — an MDF4 file with CAN bus logging and no signal
+//! channels, or a candump / ASC / BLF log — has its frames decoded with
+//! DBC files (`--dbc`, default: sbw's DBC of `--motor` and the torque
+//! sensor's) into θ_mot, M_tb, M_mot by the rule of
+//! `sbw::can::log::bus_signals`: one sample per drive command frame
+//! (SENSO-Wheel `Command`, ODrive `Set_Input_Torque`), with the latest
+//! feedback position and torque-sensor value received up to it, in SI
+//! units from the DBC's units. A channel map may name `MESSAGE.SIGNAL` as
+//! a quantity's source. A DBC that describes none of the frames, a length
+//! mismatch, a missing source are errors naming the file and the frame.
+//!
 //! `--retune` puts the identified `J_mot`, `b_mot` into the parameters,
 //! tunes both controllers to the paper's targets ([`retune`]) and prints
 //! the margins/bandwidth table of `sbw analyze` for them.
@@ -80,7 +91,9 @@ pub struct IdentifyArgs {
     #[arg(long, value_enum)]
     pub test: TestArg,
     /// The log: MCAP (from `sbw simulate --out x.mcap` or a rig run), CSV,
-    /// or MDF4 (`.mf4`: sbw's, asammdf's, ControlDesk's, CANape's).
+    /// MDF4 (`.mf4`: sbw's, asammdf's, ControlDesk's, CANape's; signals or
+    /// CAN bus logging), or a bus log (`.log` candump, `.asc`, `.blf`)
+    /// decoded with DBC files.
     #[arg(long, value_name = "FILE")]
     pub log: PathBuf,
     /// Print JSON: j_mot, b_mot, j_mot_ci, b_mot_ci, bins_used, …
@@ -116,6 +129,99 @@ pub struct IdentifyArgs {
     /// (see `sbw::can::log::mdf4`; README "bring your rig's data").
     #[arg(long, value_name = "FILE.toml")]
     pub channel_map: Option<PathBuf>,
+    /// The drive protocol of a bus log (CAN bus-logging MDF4, candump,
+    /// ASC, BLF): which of sbw's DBC files and default sources decode it.
+    #[arg(
+        long,
+        value_parser = super::run::motor_parser([
+            "SENSO-Wheel: Feedback.Position, TorqueSensor.M_tb, Command.Torque",
+            "ODrive CANSimple: Get_Encoder_Estimates.Pos_Estimate, Set_Input_Torque.Input_Torque",
+        ]),
+        default_value = "sensowheel"
+    )]
+    pub motor: sbw::can::driver::DriveKind,
+    /// The ODrive's node id of a bus log (--motor odrive; default 0).
+    #[arg(long)]
+    pub node_id: Option<u8>,
+    /// Decode a bus log with this DBC file instead of sbw's (repeatable).
+    #[arg(long, value_name = "FILE.dbc")]
+    pub dbc: Vec<PathBuf>,
+}
+
+/// Read the log: a bus log (see the module docs) decoded into θ_mot, M_tb,
+/// M_mot, otherwise [`read::read_with_map`].
+fn read_log(
+    a: &IdentifyArgs,
+    map: Option<&sbw::can::log::mdf4::ChannelMap>,
+) -> Result<LogData, Error> {
+    use sbw::can::dbc::Dbc;
+    use sbw::can::driver::DriveKind;
+    use sbw::can::log::bus_signals::{self, Defaults};
+    use sbw::can::log::canlog::{CanLogFormat, CanLogReader};
+    let path = a.log.as_path();
+    let is_mdf4 = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mf4"));
+    let frames: Vec<sbw::can::log::candump::Entry> = if is_mdf4 {
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("{}: cannot read log: {e}", path.display()))?;
+        let (mut log, frames) = sbw::can::log::mdf4::read_mdf4_with_frames(path, &bytes)?;
+        if frames.is_empty() || (!log.topics.is_empty() && a.dbc.is_empty()) {
+            // Signals (and any frames beside them are not needed).
+            sbw::can::log::mdf4::resolve_sbw_signals(&mut log, map)?;
+            return Ok(log);
+        }
+        frames.into_iter().map(|f| f.entry).collect()
+    } else if CanLogFormat::from_path(path).is_some() {
+        CanLogReader::open(path)
+            .map_err(|e| e.to_string())?
+            .map(|r| r.map(|(_, e)| e).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?
+    } else {
+        if !a.dbc.is_empty() {
+            return Err(format!(
+                "{}: --dbc applies to bus logs (CAN bus-logging .mf4, .log, .asc, .blf)",
+                path.display()
+            )
+            .into());
+        }
+        return Ok(read::read_with_map(path, map)?);
+    };
+    let defaults = match (a.motor, a.node_id) {
+        (DriveKind::SensoWheel, Some(_)) => {
+            return Err("--node-id applies to --motor odrive only".into())
+        }
+        (DriveKind::SensoWheel, None) => Defaults::sensowheel(),
+        (DriveKind::ODrive, n) => {
+            let n = n.unwrap_or(0);
+            if n > 63 {
+                return Err(format!("--node-id {n} outside 0..=63").into());
+            }
+            Defaults::odrive(n)
+        }
+    };
+    let dbcs = if a.dbc.is_empty() {
+        defaults.dbcs()
+    } else {
+        a.dbc
+            .iter()
+            .map(|p| Dbc::read(p))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let s = bus_signals::decode(path, &frames, &dbcs, &defaults, map)?;
+    for (k, v) in &s.log.metadata {
+        if let Some(q) = k.strip_prefix("source:") {
+            eprintln!("bus log: {q} = {v}");
+        }
+    }
+    eprintln!(
+        "bus log: {} samples, one per drive command frame ({} before the first feedback and \
+         torque-sensor values dropped)",
+        s.log.topics.first().map_or(0, |t| t.t.len()),
+        s.dropped
+    );
+    Ok(s.log)
 }
 
 /// Read a channel-map TOML: one table per sbw signal,
@@ -498,7 +604,7 @@ fn retune(p: Params) -> Result<Params, Error> {
 /// Run `sbw identify`.
 pub fn run(a: &IdentifyArgs) -> Result<(), Error> {
     let map = a.channel_map.as_deref().map(load_channel_map).transpose()?;
-    let log = read::read_with_map(&a.log, map.as_ref())?;
+    let log = read_log(a, map.as_ref())?;
     let kind = TestKind::from(a.test);
     let notes = check_test(kind, &log)?;
     let params = parameters(a, &log)?;

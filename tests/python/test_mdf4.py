@@ -206,3 +206,236 @@ def test_replay_lists_mdf4_signals_through_a_map(id_csv: tuple[Path, dict[str, n
         rows = [r for r in csv.DictReader(f) if r["message"] == "/measurement" and r["signal"] == "theta_mot"]
     got = np.array([float(r["value"]) for r in rows])
     np.testing.assert_allclose(got, c["measurement.theta_mot"], rtol=1e-12, atol=1e-15)
+
+
+# ----- CAN bus logging ------------------------------------------------------
+#
+# The frames of the identification run as a SENSO-Wheel bus carries them,
+# encoded with sbw's DBC files by cantools (the reference nobody here
+# wrote), the torque sensor's protected with autosar-e2e: per 1 ms period
+# k, Feedback (0x211) at k ms + 100 us, TorqueSensor (0x0F0) at + 200 us,
+# Command (0x201, M_mot = 0: the passive test) at + 500 us. asammdf writes
+# them as CAN bus logging (CAN_DataFrame); the same frames as a candump
+# log; the same data as sbw's bus-log rule gives it (one sample per
+# Command frame, the latest Feedback and TorqueSensor values before it,
+# decoded by cantools, in SI units) as CSV.
+
+DBC_DIR = Path(__file__).resolve().parents[2] / "crates" / "sbw-can" / "dbc"
+T0 = 1_700_000_000  # the logs' start, s since the epoch
+BUS_REL = 1e-9  # identify: bus-logging MDF4 vs CSV, relative, stated before measuring
+
+
+def bus_frames(c: dict[str, np.ndarray]) -> list[tuple[int, int, bytes]]:
+    """(time in us from T0, id, data) of every frame, in time order."""
+    import cantools
+    from e2e.p11 import E2E_P11_DATAID_BOTH, e2e_p11_protect
+
+    sw = cantools.database.load_file(str(DBC_DIR / "sensowheel.dbc"))
+    ts = cantools.database.load_file(str(DBC_DIR / "torque_sensor.dbc"))
+    fb, cmd, tsm = sw.get_message_by_name("Feedback"), sw.get_message_by_name("Command"), ts.get_message_by_name("TorqueSensor")
+    out = []
+    theta, m_tb = c["measurement.theta_mot"], c["measurement.m_tb"]
+    for k in range(len(theta)):
+        us = 1000 * k
+        out.append((us + 100, fb.frame_id, fb.encode({"Position": math.degrees(theta[k]), "Rate": 0, "Torque": 0})))
+        data = bytearray(
+            tsm.encode(
+                {"E2E_CRC": 0, "E2E_Counter": k % 15, "Status_Fault": 0, "Status_Saturated": 0, "Status_Reserved": 0, "M_tb": float(np.clip(m_tb[k], -32.767, 32.767))}
+            )
+        )
+        e2e_p11_protect(data, 0x10F0, data_id_mode=E2E_P11_DATAID_BOTH, length=len(data), increment_counter=False)
+        out.append((us + 200, tsm.frame_id, bytes(data)))
+        out.append((us + 500, cmd.frame_id, cmd.encode({"Torque": 0, "Friction": 0, "Damping": 0, "Stiffness": 0})))
+    return out
+
+
+def write_bus_mdf4(path: Path, frames: list[tuple[int, int, bytes]]) -> None:
+    from datetime import datetime, timezone
+
+    from asammdf.blocks.v4_blocks import SourceInformation
+    from asammdf.blocks.v4_constants import BUS_TYPE_CAN, SOURCE_BUS
+
+    dt = np.dtype(
+        [
+            ("CAN_DataFrame.BusChannel", "<u1"),
+            ("CAN_DataFrame.ID", "<u4"),
+            ("CAN_DataFrame.IDE", "<u1"),
+            ("CAN_DataFrame.DLC", "<u1"),
+            ("CAN_DataFrame.DataLength", "<u1"),
+            ("CAN_DataFrame.DataBytes", "(8,)u1"),
+            ("CAN_DataFrame.Dir", "<u1"),
+        ]
+    )
+    s = np.zeros(len(frames), dtype=dt)
+    s["CAN_DataFrame.BusChannel"] = 1
+    s["CAN_DataFrame.ID"] = [f[1] for f in frames]
+    s["CAN_DataFrame.DLC"] = [len(f[2]) for f in frames]
+    s["CAN_DataFrame.DataLength"] = [len(f[2]) for f in frames]
+    s["CAN_DataFrame.DataBytes"] = [list(f[2].ljust(8, b"\0")) for f in frames]
+    m = MDF(version="4.10")
+    m.header.start_time = datetime.fromtimestamp(T0, tz=timezone.utc)
+    src = SourceInformation(source_type=SOURCE_BUS, bus_type=BUS_TYPE_CAN)
+    m.append(Signal(s, np.array([f[0] * 1e-6 for f in frames]), name="CAN_DataFrame", source=src), comment="CAN bus logging by asammdf")
+    m.save(str(path), overwrite=True, compression=0)
+
+
+def write_candump(path: Path, frames: list[tuple[int, int, bytes]]) -> None:
+    with open(path, "w") as f:
+        for us, fid, data in frames:
+            f.write(f"({T0 + us // 1_000_000}.{us % 1_000_000:06d}) can0 {fid:03X}#{data.hex().upper()}\n")
+
+
+@pytest.fixture(scope="module")
+def bus_logs(id_csv: tuple[Path, dict[str, np.ndarray]], tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    import cantools
+
+    _, c = id_csv
+    d = tmp_path_factory.mktemp("bus")
+    frames = bus_frames(c)
+    paths = {"mf4": d / "bus.mf4", "log": d / "bus.log", "csv": d / "bus-data.csv"}
+    write_bus_mdf4(paths["mf4"], frames)
+    write_candump(paths["log"], frames)
+    # The same data as CSV, by the documented rule (cantools decode, SI).
+    db = cantools.database.load_file(str(DBC_DIR / "sensowheel.dbc"))
+    db.add_dbc_file(str(DBC_DIR / "torque_sensor.dbc"))
+    theta = m_tb = None
+    first = frames[0][0]
+    with open(paths["csv"], "w") as f:
+        f.write("t,measurement.theta_mot,measurement.m_tb,command.m_mot\n")
+        for us, fid, data in frames:
+            msg = db.get_message_by_frame_id(fid)
+            v = msg.decode(data, decode_choices=False)
+            if msg.name == "Feedback":
+                theta = v["Position"] * (math.pi / 180.0)
+            elif msg.name == "TorqueSensor":
+                m_tb = v["M_tb"]
+            elif msg.name == "Command" and theta is not None and m_tb is not None:
+                f.write(f"{(us - first) * 1e-6!r},{theta!r},{m_tb!r},{float(v['Torque'])!r}\n")
+    paths["frames"] = frames  # type: ignore[assignment]
+    return paths
+
+
+def test_bus_logging_mdf4_identifies_like_csv(bus_logs: dict[str, Path]) -> None:
+    ref = identify(bus_logs["csv"])
+    got = identify(bus_logs["mf4"])
+    dump = identify(bus_logs["log"])
+    rel = {k: abs(got[k] - ref[k]) / abs(ref[k]) for k in ref}
+    print(f"identify bus CSV {ref}, bus-logging MDF4 {got}, candump {dump}, relative difference {rel}")
+    for k in ref:
+        assert got[k] == pytest.approx(ref[k], rel=BUS_REL), k
+        assert dump[k] == got[k], k
+
+
+def test_bus_logging_mdf4_replays_like_candump(bus_logs: dict[str, Path], tmp_path: Path) -> None:
+    outs = {}
+    for kind in ("mf4", "log"):
+        out = tmp_path / f"{kind}.csv"
+        res = sbw("replay", str(bus_logs[kind]), "--out", str(out))
+        outs[kind] = (res.stdout.splitlines(), out.read_text())
+    (mf4_summary, mf4_rows), (log_summary, log_rows) = outs["mf4"], outs["log"]
+    n = len(bus_logs["frames"])  # type: ignore[arg-type]
+    assert f"{n} frames, 0 error frames" in mf4_summary[0], mf4_summary
+    # Line 1 names the file and the interface (BusChannel 1 vs can0).
+    assert mf4_summary[1:-1] == log_summary[1:-1], (mf4_summary, log_summary)
+    assert f"decoded {n} frames, 0 decode errors, 0 unknown ids" in "\n".join(mf4_summary)
+    assert f"torque sensor E2E: {n // 3} ok" in "\n".join(mf4_summary)
+    assert mf4_rows == log_rows
+    rows = mf4_rows.count("\n") - 1
+    print(f"replay: {n} frames of the MDF4 and the candump log, {rows} signal rows identical")
+    # --frames: the MDF4's frames as candump, equal to the candump log.
+    conv = tmp_path / "conv.log"
+    sbw("replay", str(bus_logs["mf4"]), "--frames", str(conv))
+    got = [ln.split() for ln in conv.read_text().splitlines()]
+    want = [ln.split() for ln in bus_logs["log"].read_text().splitlines()]
+    assert [(g[0], g[2]) for g in got] == [(w[0], w[2]) for w in want]
+
+
+def dbc_rows(path: Path, tmp_path: Path, *dbcs: Path) -> dict[tuple[str, str], list[float]]:
+    out = tmp_path / "dbc-rows.csv"
+    args = [a for d in dbcs for a in ("--dbc", str(d))]
+    sbw("replay", str(path), *args, "--out", str(out))
+    vals: dict[tuple[str, str], list[float]] = {}
+    with open(out, newline="") as f:
+        for r in csv.DictReader(f):
+            vals.setdefault((r["message"], r["signal"]), []).append(float(r["value"]))
+    return vals
+
+
+def test_dbc_decode_equals_cantools_and_asammdf(bus_logs: dict[str, Path], tmp_path: Path) -> None:
+    import cantools
+
+    dbcs = (DBC_DIR / "sensowheel.dbc", DBC_DIR / "torque_sensor.dbc")
+    ours = dbc_rows(bus_logs["mf4"], tmp_path, *dbcs)
+    # cantools, frame by frame.
+    db = cantools.database.load_file(str(dbcs[0]))
+    db.add_dbc_file(str(dbcs[1]))
+    ref: dict[tuple[str, str], list[float]] = {}
+    for _us, fid, data in bus_logs["frames"]:  # type: ignore[attr-defined]
+        msg = db.get_message_by_frame_id(fid)
+        for k, v in msg.decode(data, decode_choices=False).items():
+            ref.setdefault((msg.name, k), []).append(float(v))
+    assert set(ours) == set(ref)
+    worst_ct = max(float(np.max(np.abs(np.array(ours[k]) - np.array(ref[k])))) for k in ref)
+    compared = sum(len(v) for v in ref.values())
+    # asammdf's own bus-logging decode with the same DBC files.
+    ext = MDF(str(bus_logs["mf4"])).extract_bus_logging({"CAN": [(str(d), 0) for d in dbcs]})
+    # Its groups are one per message, the message named in the comment
+    # ("CAN1 - message Feedback 0x211 EXT=False").
+    groups = {g.channel_group.comment.split(" - message ")[1].split()[0]: gi for gi, g in enumerate(ext.groups)}
+    worst_am, compared_am = 0.0, 0
+    for (mname, sname), values in ours.items():
+        s = ext.get(sname, group=groups[mname])
+        worst_am = max(worst_am, float(np.max(np.abs(np.asarray(s.samples, dtype=float) - np.array(values)))))
+        compared_am += len(values)
+    print(f"DBC decode: {compared} values vs cantools, max |diff| {worst_ct}; {compared_am} vs asammdf extract_bus_logging, max |diff| {worst_am}")
+    assert worst_ct == 0.0
+    assert worst_am <= 1e-12
+
+
+def test_wrong_dbc_is_an_error_naming_file_and_frame(bus_logs: dict[str, Path], tmp_path: Path) -> None:
+    mf4 = bus_logs["mf4"]
+
+    def fails(*args: str) -> str:
+        res = sbw(*args, ok=False)
+        assert res.returncode != 0, res.stdout
+        assert str(mf4) in res.stderr, res.stderr
+        assert "j_mot" not in res.stdout
+        return res.stderr.strip()
+
+    odrive = str(DBC_DIR / "odrive-cansimple.dbc")
+    msgs = {}
+    msgs["no message matches"] = fails("identify", "--test", "passive", "--log", str(mf4), "--dbc", odrive)
+    assert "frame 0x211 (8 bytes): no message in " in msgs["no message matches"]
+    assert "odrive-cansimple.dbc has this id; ids in the log: 0x0F0, 0x201, 0x211" in msgs["no message matches"]
+    msgs["replay, no message matches"] = fails("replay", str(mf4), "--dbc", odrive)
+    assert "ids in the log: 0x0F0, 0x201, 0x211" in msgs["replay, no message matches"]
+    # The DBC's Feedback is 6 bytes long: a DLC mismatch.
+    short = tmp_path / "short.dbc"
+    text = (DBC_DIR / "sensowheel.dbc").read_text()
+    text = text.replace("BO_ 529 Feedback: 8 WHEEL", "BO_ 529 Feedback: 6 WHEEL").replace(' SG_ Torque : 48|16@1- (0.001,0) [-32.768|32.767] "Nm" HOST\n', "")
+    short.write_text(text)
+    ts = str(DBC_DIR / "torque_sensor.dbc")
+    msgs["DLC mismatch"] = fails("identify", "--test", "passive", "--log", str(mf4), "--dbc", str(short), "--dbc", ts)
+    assert "frame 0x211 (8 bytes) at t = 0.000000 s: message Feedback of" in msgs["DLC mismatch"]
+    assert "short.dbc has 6 bytes" in msgs["DLC mismatch"]
+    # Only the torque sensor's DBC: frames match, but no θ_mot source.
+    msgs["no source"] = fails("identify", "--test", "passive", "--log", str(mf4), "--dbc", ts)
+    assert "no source of theta_mot: no message Feedback in" in msgs["no source"]
+    # A channel map naming a signal the DBC's message does not have.
+    cmap = tmp_path / "map.toml"
+    cmap.write_text('[theta_mot]\nname = "Feedback.Angle"\n')
+    msgs["map names a missing signal"] = fails("identify", "--test", "passive", "--log", str(mf4), "--channel-map", str(cmap))
+    assert "message Feedback (0x211) of sensowheel.dbc has no signal Angle" in msgs["map names a missing signal"]
+    for k, v in msgs.items():
+        print(f"{k}: {v}")
+
+
+def test_bus_logging_through_a_channel_map(bus_logs: dict[str, Path], tmp_path: Path) -> None:
+    # MESSAGE.SIGNAL sources with their units and scaling: the same fit.
+    cmap = tmp_path / "map.toml"
+    cmap.write_text(
+        '[theta_mot]\nname = "Feedback.Position"\nunit = "deg"\nfactor = 0.017453292519943295\n'
+        '[m_tb]\nname = "TorqueSensor.M_tb"\nunit = "Nm"\n'
+        '[m_mot]\nname = "Command.Torque"\nunit = "Nm"\n'
+    )
+    assert identify(bus_logs["mf4"], "--channel-map", str(cmap)) == identify(bus_logs["mf4"])
