@@ -3,7 +3,9 @@ wrote: files python-can writes decode in `sbw replay` frame for frame like
 the candump file of the same frames; files `sbw run --canlog` writes read
 back in python-can equal to its candump log; round trips through
 `sbw replay --frames` are exact; damaged and mislabelled files are errors
-that name the file and the line or byte offset.
+that name the file and the line or byte offset. python-can's MDF4 (CAN bus
+logging through asammdf) decodes like its candump log too; a cut, a
+compressed or a CAN FD one is an error naming the file and the group.
 
 The frames are those of an `sbw run` over the virtual bus (the codecs'
 frames, decoded by replay) plus a hand-picked set python-can must carry
@@ -120,12 +122,19 @@ def write_python_can(frames: list[can.Message], d: Path) -> dict[str, Path]:
         "asc": d / "pc.asc",
         "blf": d / "pc.blf",
         "blf-plain": d / "pc-plain.blf",
+        # ASAM MDF4 CAN bus logging through asammdf (CAN_DataFrame,
+        # CAN_RemoteFrame, CAN_ErrorFrame groups, 64-byte DataBytes);
+        # uncompressed, and asammdf's default transposed deflate.
+        "mf4": d / "pc.mf4",
+        "mf4-packed": d / "pc-packed.mf4",
     }
     writers = [
         can.CanutilsLogWriter(str(paths["log"]), channel="can0"),
         can.ASCWriter(str(paths["asc"])),
         can.BLFWriter(str(paths["blf"])),
         can.BLFWriter(str(paths["blf-plain"]), compression_level=0, max_container_size=4099),
+        can.io.MF4Writer(str(paths["mf4"]), compression_level=0),
+        can.io.MF4Writer(str(paths["mf4-packed"])),
     ]
     for w in writers:
         for m in frames:
@@ -150,7 +159,7 @@ def replay_csv(path: Path, out: Path) -> tuple[list[str], list[list[str]]]:
     return summary, [[r[0], *r[2:]] for r in rows[1:]]
 
 
-@pytest.mark.parametrize("fmt", ["asc", "blf", "blf-plain"])
+@pytest.mark.parametrize("fmt", ["asc", "blf", "blf-plain", "mf4"])
 def test_python_can_files_decode_like_candump(
     frames: list[can.Message], pc_files: dict[str, Path], fmt: str, tmp_path: Path
 ) -> None:
@@ -250,3 +259,14 @@ def test_damaged_and_mislabelled_files_are_errors(pc_files: dict[str, Path], tmp
     fails(tmp_path / "blf.log", "line 1")
     (tmp_path / "x.trc").write_text("")
     fails(tmp_path / "x.trc", "unknown bus-log format")
+
+    mf4 = pc_files["mf4"].read_bytes()
+    cut = tmp_path / "cut.mf4"
+    cut.write_bytes(mf4[: len(mf4) * 2 // 3])
+    fails(cut, "truncated")
+    fails(pc_files["mf4-packed"], "data group 0", "compressed data")
+    fd = tmp_path / "fd.mf4"
+    w = can.io.MF4Writer(str(fd), compression_level=0)
+    w.on_message_received(can.Message(arbitration_id=0x123, is_extended_id=False, is_fd=True, data=bytes(12)))
+    w.stop()
+    fails(fd, "data group 0 (CAN_DataFrame), record 0", "CAN FD")
