@@ -1392,7 +1392,13 @@ mod tests {
     /// bus event | plain bus event; the `CAN_DataFrame` structure channel,
     /// data type 10, its members at the byte offsets asammdf uses), one
     /// group of data frames and one of remote frames.
-    fn bus_file(data: &[(f64, u32, bool, &[u8])], remote: &[(f64, u32, u8)]) -> Vec<u8> {
+    /// `vlsd`: `DataBytes` as a VLSD channel (a 64-bit offset into an `SD`
+    /// block), as CANape writes it.
+    fn bus_file(
+        data: &[(f64, u32, bool, &[u8])],
+        remote: &[(f64, u32, u8)],
+        vlsd: bool,
+    ) -> Vec<u8> {
         let mut b = Blocks { buf: Vec::new() };
         b.buf.extend_from_slice(b"MDF     4.10    sbw     ");
         b.buf.extend_from_slice(&[0; 4]);
@@ -1457,16 +1463,21 @@ mod tests {
             let top = cn(&mut b, frame, 0, 10, 8, 8 * (record - 8), 0x400);
             b.patch(t, 0, top);
             let mut prev: Option<u64> = None;
+            let mut sd_cn = None;
             for (name, dt, byte, bits) in members {
+                let kind = u8::from(vlsd && *name == "DataBytes");
                 let c = cn(
                     &mut b,
                     &format!("{frame}.{name}"),
-                    0,
+                    kind,
                     *dt,
                     *byte,
                     *bits,
                     0x400,
                 );
+                if kind == 1 {
+                    sd_cn = Some(c);
+                }
                 match prev {
                     None => b.patch(top, 1, c),
                     Some(p) => b.patch(p, 0, c),
@@ -1474,6 +1485,7 @@ mod tests {
                 prev = Some(c);
             }
             let mut recs = Vec::new();
+            let mut sd = Vec::new();
             if frame == "CAN_DataFrame" {
                 for (t, id, ext, bytes) in data {
                     recs.extend_from_slice(&t.to_le_bytes());
@@ -1482,9 +1494,15 @@ mod tests {
                         &(id | if *ext { 0x8000_0000 } else { 0 }).to_le_bytes(),
                     );
                     recs.extend_from_slice(&[u8::from(*ext), bytes.len() as u8, bytes.len() as u8]);
-                    let mut d = [0u8; 8];
-                    d[..bytes.len()].copy_from_slice(bytes);
-                    recs.extend_from_slice(&d);
+                    if vlsd {
+                        recs.extend_from_slice(&(sd.len() as u64).to_le_bytes());
+                        sd.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+                        sd.extend_from_slice(bytes);
+                    } else {
+                        let mut d = [0u8; 8];
+                        d[..bytes.len()].copy_from_slice(bytes);
+                        recs.extend_from_slice(&d);
+                    }
                     recs.push(1);
                 }
             } else {
@@ -1495,6 +1513,10 @@ mod tests {
                     recs.extend_from_slice(&[0, *dlc, 0, 0]);
                 }
             }
+            if let Some(c) = sd_cn {
+                let sd = b.block(b"SD", &[], &sd);
+                b.patch(c, 5, sd);
+            }
             let dt = b.block(b"DT", &[], &recs);
             b.patch(dg, 2, dt);
         }
@@ -1502,6 +1524,10 @@ mod tests {
     }
 
     fn bus_sample() -> Vec<u8> {
+        bus_sample_with(false)
+    }
+
+    fn bus_sample_with(vlsd: bool) -> Vec<u8> {
         bus_file(
             &[
                 (0.001, 0x211, false, &[1, 2, 3, 4, 5, 6, 7, 8]),
@@ -1509,7 +1535,34 @@ mod tests {
                 (0.004, 0x0F0, false, &[]),
             ],
             &[(0.002, 0x209, 8)],
+            vlsd,
         )
+    }
+
+    #[test]
+    fn reads_vlsd_data_bytes_like_fixed_ones() {
+        let path = Path::new("bus.mf4");
+        let fixed = read_mdf4_with_frames(path, &bus_sample()).unwrap().1;
+        let vlsd = read_mdf4_with_frames(path, &bus_sample_with(true))
+            .unwrap()
+            .1;
+        assert_eq!(fixed, vlsd);
+        // An offset outside the signal data: an error, not a panic.
+        let mut b = bus_sample_with(true);
+        let dt = b.windows(4).position(|w| w == b"##DT").unwrap();
+        b[dt + 24 + 16] = 0xF0;
+        let e = read_mdf4_with_frames(path, &b).unwrap_err().to_string();
+        assert!(
+            e.contains("record 0: DataBytes at offset 240 outside the 21-byte signal data"),
+            "{e}"
+        );
+        // And damaged anywhere, never a panic.
+        let bytes = bus_sample_with(true);
+        for i in 0..bytes.len() {
+            let mut b = bytes.clone();
+            b[i] ^= 0xFF;
+            let _ = read_mdf4_with_frames(path, &b);
+        }
     }
 
     #[test]
