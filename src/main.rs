@@ -36,7 +36,8 @@ enum Command {
     /// Show, check or write parameter sets.
     #[command(subcommand)]
     Params(cli::params::ParamsCommand),
-    /// Decode a candump -L log with the CAN codecs: summary, optional CSV.
+    /// Decode a bus log (candump, ASC, BLF, MDF4 CAN bus logging) with the
+    /// CAN codecs or DBC files: summary, optional CSV.
     Replay(cli::replay::ReplayArgs),
     /// Drive the feedback motor over CAN at 1 kHz (virtual bus or SocketCAN).
     Run(cli::run::RunArgs),

@@ -126,7 +126,8 @@ pub struct IdentifyArgs {
     pub preset: Option<String>,
     /// Channel map (TOML) of an MDF4 log: which of its channels are
     /// theta_mot, m_tb, m_mot, in which unit and with which scaling to SI
-    /// (see `sbw::can::log::mdf4`; README "bring your rig's data").
+    /// (see `sbw::can::log::mdf4`; README "bring your rig's data"); of a
+    /// bus log: `name = "MESSAGE.SIGNAL"` of the DBC files.
     #[arg(long, value_name = "FILE.toml")]
     pub channel_map: Option<PathBuf>,
     /// The drive protocol of a bus log (CAN bus-logging MDF4, candump,

@@ -717,6 +717,28 @@ mod tests {
         assert!(builtin("x.dbc").is_none());
     }
 
+    #[test]
+    fn damaged_dbc_text_never_panics() {
+        // Every character of the embedded files replaced by ones that
+        // matter to the grammar: an error or a parse, never a panic, and a
+        // parse decodes any 8 bytes without panicking.
+        for text in [SENSOWHEEL_DBC, TORQUE_SENSOR_DBC] {
+            let chars: Vec<char> = text.chars().collect();
+            for i in 0..chars.len() {
+                for c in ['|', '@', '-', '9', ' ', '"', ':', '\n', 'é'] {
+                    let mut m = chars.clone();
+                    m[i] = c;
+                    let t: String = m.into_iter().collect();
+                    if let Ok(d) = Dbc::parse("x.dbc", &t) {
+                        for msg in &d.messages {
+                            let _ = msg.decode(&vec![0xA5; usize::from(msg.size)]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     fn value(dbc: &Dbc, f: &crate::CanFrame, signal: &str) -> f64 {
         let m = dbc.message(f.raw_id(), f.is_extended()).unwrap();
         m.signal(signal).unwrap().decode(f.data()).unwrap()

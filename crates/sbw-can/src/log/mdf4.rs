@@ -1,6 +1,8 @@
 //! ASAM MDF 4 measurement files (`.mf4`, as dSPACE ControlDesk, Vector
 //! CANape and `asammdf` write them): a minimal writer and reader of
-//! sorted, uncompressed data groups of numeric channels.
+//! sorted, uncompressed data groups of numeric channels, and a reader of
+//! CAN bus logging (frames, decoded elsewhere: [`crate::dbc`],
+//! [`super::bus_signals`]).
 //!
 //! Why not a crate: `mdf4-rs` and `mf4-rs` were looked at on crates.io;
 //! neither could be checked here against asammdf in the time available,
