@@ -430,6 +430,47 @@ def test_wrong_dbc_is_an_error_naming_file_and_frame(bus_logs: dict[str, Path], 
         print(f"{k}: {v}")
 
 
+def test_odrive_bus_logging_identifies_like_csv(id_csv: tuple[Path, dict[str, np.ndarray]], tmp_path: Path) -> None:
+    """ODrive CANSimple, node 3: the vendor DBC (no units: sbw assumes
+    CANSimple's turns and Nm) with ids N << 5 higher, Pos_Estimate a float32."""
+    import cantools
+    from e2e.p11 import E2E_P11_DATAID_BOTH, e2e_p11_protect
+
+    _, c = id_csv
+    od = cantools.database.load_file(str(DBC_DIR / "odrive-cansimple.dbc"))
+    ts = cantools.database.load_file(str(DBC_DIR / "torque_sensor.dbc")).get_message_by_name("TorqueSensor")
+    enc, cmd = od.get_message_by_name("Get_Encoder_Estimates"), od.get_message_by_name("Set_Input_Torque")
+    node = 3 << 5
+    frames, rows = [], []
+    n = 12000
+    for k in range(n):
+        us = 1000 * k
+        turns = c["measurement.theta_mot"][k] / (2 * math.pi)
+        e = enc.encode({"Pos_Estimate": turns, "Vel_Estimate": 0.0})
+        frames.append((us + 100, enc.frame_id + node, e))
+        data = bytearray(ts.encode({"E2E_CRC": 0, "E2E_Counter": k % 15, "Status_Fault": 0, "Status_Saturated": 0, "Status_Reserved": 0, "M_tb": float(c["measurement.m_tb"][k])}))
+        e2e_p11_protect(data, 0x10F0, data_id_mode=E2E_P11_DATAID_BOTH, length=len(data), increment_counter=False)
+        frames.append((us + 200, ts.frame_id, bytes(data)))
+        frames.append((us + 500, cmd.frame_id + node, cmd.encode({"Input_Torque": 0.0})))
+        theta = enc.decode(e)["Pos_Estimate"] * (2 * math.pi)
+        m_tb = ts.decode(bytes(data))["M_tb"]
+        rows.append(f"{(us + 400) * 1e-6!r},{theta!r},{m_tb!r},0.0\n")
+    mf4, ref_csv = tmp_path / "odrive.mf4", tmp_path / "odrive.csv"
+    write_bus_mdf4(mf4, frames)
+    ref_csv.write_text("t,measurement.theta_mot,measurement.m_tb,command.m_mot\n" + "".join(rows))
+    ref = identify(ref_csv)
+    got = identify(mf4, "--motor", "odrive", "--node-id", "3")
+    print(f"identify ODrive bus CSV {ref}, bus-logging MDF4 {got}")
+    for k in ref:
+        assert got[k] == pytest.approx(ref[k], rel=BUS_REL), k
+    # Without --node-id 3 the default DBC (node 0) has no command frame.
+    res = sbw("identify", "--test", "passive", "--log", str(mf4), "--motor", "odrive", ok=False)
+    assert res.returncode != 0 and str(mf4) in res.stderr
+    assert "no frame of the drive command Set_Input_Torque.Input_Torque (0x00E) of odrive-cansimple.dbc" in res.stderr, res.stderr
+    assert "ids in the log: 0x069, 0x06E, 0x0F0" in res.stderr, res.stderr
+    print(res.stderr.strip())
+
+
 def test_bus_logging_through_a_channel_map(bus_logs: dict[str, Path], tmp_path: Path) -> None:
     # MESSAGE.SIGNAL sources with their units and scaling: the same fit.
     cmap = tmp_path / "map.toml"

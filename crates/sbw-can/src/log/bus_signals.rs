@@ -245,7 +245,7 @@ pub fn check_dbcs_match(path: &Path, frames: &[Entry], dbcs: &[Dbc]) -> Result<(
         Some(f) => unmatched(dbcs, f, &ids),
         None => "no CAN data frames in the log".to_string(),
     };
-    Err(ReadError::Mdf4 {
+    Err(ReadError::Bus {
         path: path.to_path_buf(),
         message,
     })
@@ -261,7 +261,7 @@ pub fn decode(
     defaults: &Defaults,
     map: Option<&ChannelMap>,
 ) -> Result<BusSignals, ReadError> {
-    let err = |message: String| ReadError::Mdf4 {
+    let err = |message: String| ReadError::Bus {
         path: path.to_path_buf(),
         message,
     };
@@ -426,11 +426,17 @@ pub fn decode(
         )
     };
     if commands == 0 {
+        let ids: BTreeSet<(bool, u32)> = frames
+            .iter()
+            .filter_map(|e| e.frame().map(|f| (f.is_extended(), f.raw_id())))
+            .collect();
+        let ids: Vec<String> = ids.iter().map(|(e, i)| id_text(*i, *e)).collect();
         return Err(err(format!(
-            "no frame of the drive command {} in the log: the sampling clock of the bus log \
-             (one sample per command frame; see the DBC files {})",
+            "no frame of the drive command {} of {}, the sampling clock of a bus log (one \
+             sample per command frame); ids in the log: {} (another node id or protocol?)",
             name(&sources[2]),
-            dbc_names(dbcs)
+            sources[2].dbc.name,
+            ids.join(", ")
         )));
     }
     if t.is_empty() {
@@ -554,7 +560,7 @@ mod tests {
             .to_string();
         assert_eq!(
             e,
-            "bus.mf4: MDF4: frame 0x211 (8 bytes): no message in odrive-cansimple.dbc has this \
+            "bus.mf4: frame 0x211 (8 bytes): no message in odrive-cansimple.dbc has this \
              id; ids in the log: 0x0F0, 0x201, 0x211"
         );
         // A DLC mismatch: the DBC's Feedback has 6 bytes.

@@ -170,6 +170,15 @@ pub enum ReadError {
         /// What and where (block offset, data group, channel).
         message: String,
     },
+    /// A bus log whose frames do not give the signals: a DBC that describes
+    /// none of them, a length mismatch, a missing source
+    /// ([`super::bus_signals`]).
+    Bus {
+        /// The file.
+        path: PathBuf,
+        /// What and where (the frame id, the DBC file).
+        message: String,
+    },
     /// A channel (`topic.field`) that the log does not contain.
     MissingChannel {
         /// The file.
@@ -220,6 +229,7 @@ impl fmt::Display for ReadError {
                 message,
             } => write!(f, "{}:{line}: {message}", path.display()),
             ReadError::Mdf4 { path, message } => write!(f, "{}: MDF4: {message}", path.display()),
+            ReadError::Bus { path, message } => write!(f, "{}: {message}", path.display()),
             ReadError::MissingChannel {
                 path,
                 channel,
