@@ -31,6 +31,8 @@
 //! units from the DBC's units. A channel map may name `MESSAGE.SIGNAL` as
 //! a quantity's source. A DBC that describes none of the frames, a length
 //! mismatch, a missing source are errors naming the file and the frame.
+//! An MDF4 file with both signal groups and bus logging is read for its
+//! signals, or, with `--dbc`, for its frames.
 //!
 //! `--retune` puts the identified `J_mot`, `b_mot` into the parameters,
 //! tunes both controllers to the paper's targets ([`retune`]) and prints
