@@ -3,7 +3,12 @@ asammdf writes (units, linear conversions, ControlDesk-style names through
 a channel map) identifies to the same J_mot, b_mot as the same data in
 CSV; sbw's MDF4 read by asammdf equals the MCAP log of the same run; bad
 files and a map naming a missing channel are errors naming the file and
-the channel."""
+the channel. CAN bus logging that asammdf writes (frames encoded with
+sbw's DBC files by cantools) identifies like the same data in CSV, replays
+frame for frame like the candump log of the same frames, decodes with the
+DBC files exactly as cantools and asammdf's extract_bus_logging do; a
+wrong DBC (no matching id, a length mismatch, no source, multiplexed) is
+an error naming the file and the frame or line."""
 
 from __future__ import annotations
 
@@ -426,6 +431,12 @@ def test_wrong_dbc_is_an_error_naming_file_and_frame(bus_logs: dict[str, Path], 
     cmap.write_text('[theta_mot]\nname = "Feedback.Angle"\n')
     msgs["map names a missing signal"] = fails("identify", "--test", "passive", "--log", str(mf4), "--channel-map", str(cmap))
     assert "message Feedback (0x211) of sensowheel.dbc has no signal Angle" in msgs["map names a missing signal"]
+    # A DBC sbw cannot decode completely (multiplexed) names its file and line.
+    mux = tmp_path / "mux.dbc"
+    mux.write_text('VERSION ""\nBO_ 529 Feedback: 8 WHEEL\n SG_ Mux M : 0|8@1+ (1,0) [0|0] "" HOST\n')
+    res = sbw("identify", "--test", "passive", "--log", str(mf4), "--dbc", str(mux), ok=False)
+    assert res.returncode != 0 and f"{mux}:3: signal Mux of Feedback: multiplexed" in res.stderr, res.stderr
+    msgs["multiplexed DBC"] = res.stderr.strip()
     for k, v in msgs.items():
         print(f"{k}: {v}")
 
