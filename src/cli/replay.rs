@@ -452,6 +452,9 @@ fn secs(d: Duration) -> String {
 
 /// Run `sbw replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), Error> {
+    // The signal groups of an MDF4 file that also holds bus logging
+    // (`sbw run --out x.mf4`): listed after the frames.
+    let mut beside: Vec<(String, usize)> = Vec::new();
     let mut input = if args
         .file
         .extension()
@@ -460,7 +463,12 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     {
         let bytes = std::fs::read(&args.file)
             .map_err(|e| format!("{}: cannot read: {e}", args.file.display()))?;
-        let (_, frames) = sbw::can::log::mdf4::read_mdf4_with_frames(&args.file, &bytes)?;
+        let (signals, frames) = sbw::can::log::mdf4::read_mdf4_with_frames(&args.file, &bytes)?;
+        beside = signals
+            .topics
+            .iter()
+            .map(|s| (s.topic.clone(), s.t.len()))
+            .collect();
         if frames.is_empty() {
             if !args.dbc.is_empty() {
                 return Err(format!(
@@ -729,6 +737,18 @@ pub fn run(args: &ReplayArgs) -> Result<(), Error> {
     }
     if let (Some(p), Some(n)) = (&args.frames, frames_written) {
         writeln!(out, "wrote {n} frames to {}", p.display())?;
+    }
+    if !beside.is_empty() {
+        // Not decoded here (replay is about frames): say they are there.
+        let list: Vec<String> = beside
+            .iter()
+            .map(|(t, n)| format!("{t} ({n} samples)"))
+            .collect();
+        writeln!(
+            out,
+            "signal groups beside the frames (read by sbw identify --log): {}",
+            list.join(", ")
+        )?;
     }
     Ok(())
 }

@@ -109,7 +109,7 @@ pub struct RunArgs {
     /// `--flush-interval-ms`, so a killed run keeps all but its last
     /// interval): the signals, the period's timing (`/latency`), the
     /// supervisor's state (`/supervisor`) and the raw frames (`/can/rx`,
-    /// `/can/tx`).
+    /// `/can/tx`; in MDF4 as ASAM CAN bus logging).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the raw frames as a bus log, in the format of the

@@ -270,3 +270,71 @@ def test_damaged_and_mislabelled_files_are_errors(pc_files: dict[str, Path], tmp
     w.on_message_received(can.Message(arbitration_id=0x123, is_extended_id=False, is_fd=True, data=bytes(12)))
     w.stop()
     fails(fd, "data group 0 (CAN_DataFrame), record 0", "CAN FD")
+
+
+def test_sbw_run_mf4_is_can_bus_logging(tmp_path: Path) -> None:
+    """`sbw run --out run.mf4` stores the raw frames as ASAM CAN bus
+    logging (`sbw_can::log::mdf4`): python-can's MF4Reader reads the same
+    frames as the candump log of the same run, `sbw replay` decodes the
+    MDF4 like that candump log, and asammdf's `extract_bus_logging` with
+    sbw's DBC files gives exactly what cantools decodes from the candump
+    frames, message by message."""
+    import re
+
+    import cantools
+    import numpy as np
+    from asammdf import MDF
+
+    mf4, log = tmp_path / "run.mf4", tmp_path / "run.log"
+    sbw("run", "--bus", "virtual", "--duration", "1", "--seed", "4",
+        "--out", str(mf4), "--canlog", str(log))
+    ref = read(log)
+    assert len(ref) > 3000
+    # MDF4 times are the header's start plus the loop's clock; the candump
+    # log of a virtual run starts at 0: compare relative to the first frame.
+    assert_same_frames(list(can.io.MF4Reader(str(mf4))), ref, rel=True)
+
+    ref_summary, ref_rows = replay_csv(log, tmp_path / "ref.csv")
+    summary, rows = replay_csv(mf4, tmp_path / "mf4.csv")
+    # The MDF4 also holds the signals: replay names their groups last.
+    assert summary[-1].startswith("signal groups beside the frames") and "/measurement (1000 samples)" in summary[-1]
+    assert summary[:-1] == ref_summary
+    assert len(rows) == len(ref_rows) > 10_000
+    worst = max(abs(float(a[0]) - float(b[0])) for a, b in zip(rows, ref_rows))
+    assert all(a[1:] == b[1:] for a, b in zip(rows, ref_rows))
+    print(f"sbw replay: MDF4 {len(rows)} rows equal to the candump log's, largest t difference {worst:.3g} s")
+    assert worst <= TIME_TOL
+
+    dbc_dir = Path(__file__).resolve().parents[2] / "crates" / "sbw-can" / "dbc"
+    dbcs = [dbc_dir / "sensowheel.dbc", dbc_dir / "torque_sensor.dbc"]
+    db = cantools.database.Database()
+    for d in dbcs:
+        db.add_dbc_file(str(d))
+    m = MDF(str(mf4))
+    ex = m.extract_bus_logging({"CAN": [(str(d), 0) for d in dbcs]}, ignore_value2text_conversion=True)
+    compared, ids = 0, set()
+    for gi, g in enumerate(ex.groups):
+        found = re.search(r"ID=0x([0-9A-Fa-f]+)", g.channel_group.acq_name)
+        assert found, g.channel_group.acq_name
+        fid = int(found.group(1), 16)
+        ids.add(fid)
+        msg = db.get_message_by_frame_id(fid)
+        data = [bytes(f.data) for f in ref if f.arbitration_id == fid and not f.is_remote_frame]
+        raw = [msg.decode(d, decode_choices=False, scaling=False) for d in data]
+        phys = [msg.decode(d, decode_choices=False, scaling=True) for d in data]
+        for sig in msg.signals:
+            # Raw values for every signal; physical ones too where the DBC
+            # has no value table (asammdf then gives the table's texts).
+            s = ex.get(sig.name, group=gi, raw=True)
+            np.testing.assert_array_equal(s.samples.astype(float), np.array([w[sig.name] for w in raw], float),
+                                          err_msg=f"0x{fid:03X} {sig.name} raw")
+            if not sig.choices:
+                s = ex.get(sig.name, group=gi)
+                np.testing.assert_array_equal(s.samples.astype(float),
+                                              np.array([w[sig.name] for w in phys], float),
+                                              err_msg=f"0x{fid:03X} {sig.name}")
+            compared += len(data)
+    m.close()
+    print(f"asammdf extract_bus_logging of sbw's MDF4: {compared} values of ids "
+          f"{sorted(hex(i) for i in ids)} equal to cantools on the candump log")
+    assert ids == {0x0F0, 0x200, 0x201, 0x210, 0x211}

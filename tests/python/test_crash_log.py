@@ -7,6 +7,7 @@ both must hold the same messages, channel by channel."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import struct
 import subprocess
@@ -184,8 +185,13 @@ def test_killed_mdf4_log_is_complete_in_asammdf_and_sbw(tmp_path: Path) -> None:
     m = MDF(str(killed))
     assert m.version == "4.10"
     by_asammdf: Counter[str] = Counter()
+    frames = 0
     times = None
     for gi, g in enumerate(m.groups):
+        if g.channel_group.flags & 0x2:
+            # The raw frames: ASAM CAN bus logging (data and remote frames).
+            frames += int(g.channel_group.cycles_nr)
+            continue
         topic = g.channel_group.acq_name
         by_asammdf[topic] = int(g.channel_group.cycles_nr)
         if topic == "/measurement":
@@ -193,22 +199,25 @@ def test_killed_mdf4_log_is_complete_in_asammdf_and_sbw(tmp_path: Path) -> None:
             assert len(s.samples) == by_asammdf[topic]
             times = s.timestamps
     m.close()
-    assert set(by_asammdf) == TOPICS
+    assert set(by_asammdf) == TOPICS - {"/can/rx", "/can/tx"}
+    assert frames > 0
     assert times is not None and len(times) > 0
     # One record per period, in order, from 0 (the writer keeps f64 seconds).
     assert max(abs(t - k * 1e-3) for k, t in enumerate(times)) <= 1e-9
 
     res = subprocess.run([SBW, "replay", str(killed)], capture_output=True, text=True, check=False)
     assert res.returncode == 0, res.stderr
+    first = res.stdout.splitlines()[0]
+    assert f": {frames} frames, 0 error frames" in first, (first, frames)
+    beside = [line for line in res.stdout.splitlines() if line.startswith("signal groups beside")]
+    assert len(beside) == 1, res.stdout
     by_sbw: Counter[str] = Counter()
-    for line in res.stdout.splitlines():
-        if " samples, " in line or line.endswith(" samples, empty"):
-            topic, rest = line.split(": ", 1)
-            by_sbw[topic] = int(rest.split()[0])
+    for topic, n in re.findall(r"(/[a-z_/]+) \((\d+) samples\)", beside[0]):
+        by_sbw[topic] = int(n)
     assert by_sbw == by_asammdf, (by_sbw, by_asammdf)
 
     logged = len(times) * 1e-3
     print(f"killed MDF4 after {ran:.3f} s: {len(times)} /measurement records ({logged:.3f} s) "
-          f"in asammdf and sbw; {sum(by_asammdf.values())} records in all")
+          f"in asammdf and sbw; {sum(by_asammdf.values())} signal records, {frames} frames")
     assert logged <= ran + 0.02
     assert ran - logged <= FLUSH_MS * 1e-3 + 0.4, (ran, logged)

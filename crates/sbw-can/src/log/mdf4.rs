@@ -2,7 +2,8 @@
 //! CANape and `asammdf` write them): a minimal writer and reader of
 //! sorted, uncompressed data groups of numeric channels, and a reader of
 //! CAN bus logging (frames, decoded elsewhere: [`crate::dbc`],
-//! [`super::bus_signals`]).
+//! [`super::bus_signals`]); the logger's raw frames are written as CAN bus
+//! logging too.
 //!
 //! Why not a crate: `mdf4-rs` and `mf4-rs` were looked at on crates.io;
 //! neither could be checked here against asammdf in the time available,
@@ -15,9 +16,10 @@
 //! | `ID` | `MDF     `, `4.10`, program `sbw` |
 //! | `HD` | start time (ns since the epoch), first data group, file history |
 //! | `FH` | one file-history entry naming sbw (MDF 4.1 requires one) |
-//! | `DG` | one per [`Channel`] (topic); record id size 0 (sorted) |
+//! | `DG` | one per signal [`Channel`] (topic); record id size 0 (sorted) |
 //! | `CG` | one per data group, acquisition name = the topic, cycle count, record size |
 //! | `CN` | the master `t` (type 2, time, s), then one per field, `topic.field`, float64 LE; unit from the field name |
+//! | bus logging | the raw-frame channels [`FRAME_CHANNELS`] (`/can/rx`, `/can/tx`): two groups, `CAN_DataFrame` and `CAN_RemoteFrame`, flagged bus event with a CAN bus source (`SI`), `Dir` 0 received / 1 sent, asammdf 8.8's byte-aligned member layout (table below); `asammdf`'s `extract_bus_logging`, python-can's `MF4Reader` and CANape decode them with a DBC |
 //! | `TX` / `MD` | names, units, comments (`MD` XML: the metadata as `<e name="key">` of the header comment) |
 //! | `CC` | read: identity (0) and linear (1, `phys = a0 + a1·raw`); not written (the values are physical) |
 //! | `DT` / `DL` | records: written as a chain of `DL` lists, one `DL` naming one `DT` per group per flush; read from a `DT` or a `DL` chain |
@@ -89,6 +91,7 @@ use std::time::{Duration, SystemTime};
 
 use super::candump::{Direction, Entry, Payload, CAN_ERR_BUSERROR};
 use super::read::{Format, LogData, ReadError, Series};
+use super::thread::FRAME_CHANNELS;
 use super::{check_write, Channel, LogError, LogOptions};
 use crate::CanFrame;
 use embedded_can::Frame as _;
@@ -194,6 +197,221 @@ fn header_comment(metadata: &[(String, String)]) -> String {
     comment
 }
 
+/// How a log channel's records are stored.
+#[derive(Clone, Copy)]
+enum Route {
+    /// In the signal group of this index.
+    Signals(usize),
+    /// A raw-frame channel ([`FRAME_CHANNELS`]): ASAM CAN bus logging, in
+    /// the data-frame or the remote-frame group, with this `Dir`.
+    Frames { dir: u8, data: usize, remote: usize },
+}
+
+/// `Dir` of a raw-frame channel of the logger (0 received, 1 sent, as
+/// asammdf and python-can read it), `None` for a signal channel.
+fn frame_direction(ch: &Channel) -> Option<u8> {
+    if *ch == FRAME_CHANNELS[0] {
+        Some(0)
+    } else if *ch == FRAME_CHANNELS[1] {
+        Some(1)
+    } else {
+        None
+    }
+}
+
+/// The two bus-logging groups the writer makes (the reader's [`BusKind`]
+/// without error frames, which the logger does not record).
+#[derive(Clone, Copy, PartialEq)]
+enum BusLayout {
+    Data,
+    Remote,
+}
+
+impl BusLayout {
+    fn name(self) -> &'static str {
+        match self {
+            BusLayout::Data => "CAN_DataFrame",
+            BusLayout::Remote => "CAN_RemoteFrame",
+        }
+    }
+
+    /// The members after the master time (8 bytes): name, data type
+    /// (0 unsigned, 10 byte array), byte offset, bits. asammdf 8.8's
+    /// layout (byte-aligned, as from a numpy structured array).
+    fn members(self) -> &'static [(&'static str, u8, u32, u32)] {
+        match self {
+            BusLayout::Data => &[
+                ("BusChannel", 0, 8, 8),
+                ("ID", 0, 9, 32),
+                ("IDE", 0, 13, 8),
+                ("DLC", 0, 14, 8),
+                ("DataLength", 0, 15, 8),
+                ("DataBytes", 10, 16, 64),
+                ("Dir", 0, 24, 8),
+            ],
+            BusLayout::Remote => &[
+                ("BusChannel", 0, 8, 8),
+                ("ID", 0, 9, 32),
+                ("IDE", 0, 13, 8),
+                ("DLC", 0, 14, 8),
+                ("DataLength", 0, 15, 8),
+                ("Dir", 0, 16, 8),
+            ],
+        }
+    }
+
+    /// Bytes per record, the master time included.
+    fn record(self) -> usize {
+        match self {
+            BusLayout::Data => 25,
+            BusLayout::Remote => 17,
+        }
+    }
+}
+
+/// `cn_flags` bit 10: a bus event channel (ASAM MDF 4.1 bus logging).
+const CN_BUS_EVENT: u32 = 0x400;
+/// `cg_flags` bits 1 and 2: bus event, plain bus event.
+const CG_BUS_EVENT: u16 = 0x6;
+
+/// One fixed-length channel block (`kind` 0 fixed, 2 master; `dt` data
+/// type; no unit).
+fn channel_block(
+    b: &mut Blocks,
+    name: &str,
+    kind: u8,
+    dt: u8,
+    byte: u32,
+    bits: u32,
+    flags: u32,
+) -> u64 {
+    let tx = b.text(b"TX", name);
+    let mut d = Vec::with_capacity(72);
+    d.push(kind);
+    d.push(u8::from(kind == 2)); // sync: time for the master
+    d.push(dt);
+    d.push(0); // bit offset
+    d.extend_from_slice(&byte.to_le_bytes());
+    d.extend_from_slice(&bits.to_le_bytes());
+    d.extend_from_slice(&flags.to_le_bytes());
+    d.extend_from_slice(&0u32.to_le_bytes()); // inval bit
+    d.extend_from_slice(&[0; 4]); // precision, reserved, attachments
+    d.extend_from_slice(&[0; 48]); // ranges and limits (invalid)
+    b.block(b"CN", &[0, 0, tx, 0, 0, 0, 0, 0], &d)
+}
+
+/// A bus-logging data group with no records: `DG`, `CG` flagged bus event
+/// with a CAN bus source (`SI`: type bus, bus type CAN, as asammdf and
+/// CANape look for it), the master `t` and the frame's structure channel
+/// (data type 10) with its members through the composition link.
+/// Returns the `DG` and the `CG`.
+fn bus_group(b: &mut Blocks, kind: BusLayout) -> (u64, u64) {
+    let dg = b.block(b"DG", &[0; 4], &[0; 8]);
+    let record = kind.record() as u32;
+    let mut cg_data = Vec::with_capacity(32);
+    cg_data.extend_from_slice(&0u64.to_le_bytes()); // record id
+    cg_data.extend_from_slice(&0u64.to_le_bytes()); // cycle count: patched
+    cg_data.extend_from_slice(&CG_BUS_EVENT.to_le_bytes());
+    cg_data.extend_from_slice(&u16::from(b'.').to_le_bytes());
+    cg_data.extend_from_slice(&[0; 4]);
+    cg_data.extend_from_slice(&record.to_le_bytes());
+    cg_data.extend_from_slice(&0u32.to_le_bytes());
+    let acq = b.text(b"TX", "CAN");
+    let si_name = b.text(b"TX", "CAN");
+    // si_type 2 (bus), si_bus_type 2 (CAN), flags 0, 5 reserved bytes.
+    let si = b.block(b"SI", &[si_name, 0, 0], &[2, 2, 0, 0, 0, 0, 0, 0]);
+    let cg = b.block(b"CG", &[0, 0, acq, si, 0, 0], &cg_data);
+    b.patch(dg, 1, cg);
+    let t = channel_block(b, "t", 2, 4, 0, 64, 0);
+    b.patch(cg, 1, t);
+    let top = channel_block(b, kind.name(), 0, 10, 8, 8 * (record - 8), CN_BUS_EVENT);
+    b.patch(t, 0, top);
+    let mut prev: Option<u64> = None;
+    for (name, dt, byte, bits) in kind.members() {
+        let c = channel_block(
+            b,
+            &format!("{}.{name}", kind.name()),
+            0,
+            *dt,
+            *byte,
+            *bits,
+            CN_BUS_EVENT,
+        );
+        match prev {
+            None => b.patch(top, 1, c),
+            Some(p) => b.patch(p, 0, c),
+        }
+        prev = Some(c);
+    }
+    (dg, cg)
+}
+
+/// A raw-frame record's values (`id, extended, remote, dlc, b0..b7`).
+struct FrameValues {
+    id: u32,
+    extended: bool,
+    remote: bool,
+    dlc: u8,
+    data: [u8; 8],
+}
+
+impl FrameValues {
+    fn parse(v: &[f64]) -> Result<Self, String> {
+        let int = |x: f64, max: f64, what: &str| -> Result<u64, String> {
+            if x.is_finite() && x >= 0.0 && x <= max && x.fract() == 0.0 {
+                Ok(x as u64)
+            } else {
+                Err(format!("{what} {x} is not an integer in 0..={max}"))
+            }
+        };
+        let extended = int(v[1], 1.0, "extended")? == 1;
+        let id = int(
+            v[0],
+            if extended {
+                0x1FFF_FFFF as f64
+            } else {
+                0x7FF as f64
+            },
+            "id",
+        )? as u32;
+        let remote = int(v[2], 1.0, "remote")? == 1;
+        let dlc = int(v[3], 8.0, "dlc")? as u8;
+        let mut data = [0u8; 8];
+        for (i, (d, x)) in data.iter_mut().zip(&v[4..]).enumerate() {
+            *d = int(*x, 255.0, &format!("byte {i}"))? as u8;
+        }
+        Ok(FrameValues {
+            id,
+            extended,
+            remote,
+            dlc,
+            data,
+        })
+    }
+
+    /// Append one record of `kind`'s layout. `ID` carries bit 31 for a
+    /// 29-bit id (ASAM) besides `IDE`; a remote frame's `DataLength` is 0
+    /// (no bytes on the bus), its `DLC` the requested length.
+    fn encode(&self, t: f64, dir: u8, kind: BusLayout, out: &mut Vec<u8>) {
+        out.extend_from_slice(&t.to_le_bytes());
+        out.push(1); // BusChannel
+        let id = self.id | if self.extended { 0x8000_0000 } else { 0 };
+        out.extend_from_slice(&id.to_le_bytes());
+        out.push(u8::from(self.extended));
+        out.push(self.dlc);
+        match kind {
+            BusLayout::Data => {
+                out.push(self.dlc);
+                let mut d = [0u8; 8];
+                d[..usize::from(self.dlc)].copy_from_slice(&self.data[..usize::from(self.dlc)]);
+                out.extend_from_slice(&d);
+            }
+            BusLayout::Remote => out.push(0),
+        }
+        out.push(dir);
+    }
+}
+
 /// Pending records beyond this many bytes are flushed from
 /// [`Mdf4Log::write`] itself, so memory stays bounded on a run that is
 /// never flushed (`sbw simulate`).
@@ -203,6 +421,8 @@ pub const AUTO_FLUSH_BYTES: usize = 8 << 20;
 struct Group {
     dg: u64,
     cg: u64,
+    /// Bytes per record.
+    record: u64,
     /// The last `DL` of the group's chain (0: no data yet).
     last_dl: u64,
     /// Records in the file (the CG's cycle count).
@@ -225,6 +445,8 @@ pub struct Mdf4Log {
     channels: Vec<Channel>,
     metadata: Vec<(String, String)>,
     groups: Vec<Group>,
+    /// Where each log channel's records go.
+    routes: Vec<Route>,
     pending_bytes: usize,
     last_t: f64,
     fsync: bool,
@@ -280,9 +502,45 @@ impl Mdf4Log {
         fh_data.extend_from_slice(&[0; 8]);
         let fh = b.block(b"FH", &[0, fh_md], &fh_data);
         b.patch(hd, 1, fh);
-        let mut groups = Vec::with_capacity(channels.len());
+        let mut groups = Vec::with_capacity(channels.len() + 2);
+        let mut routes = Vec::with_capacity(channels.len());
         let mut prev_dg: Option<u64> = None;
+        // The raw-frame channels share two bus-logging groups (data and
+        // remote frames, `Dir` telling received from sent), made once.
+        let mut bus: Option<(usize, usize)> = None;
         for ch in channels {
+            if let Some(dir) = frame_direction(ch) {
+                let (data, remote) = match bus {
+                    Some(g) => g,
+                    None => {
+                        let mut pair = [0usize; 2];
+                        for (k, kind) in
+                            [BusLayout::Data, BusLayout::Remote].into_iter().enumerate()
+                        {
+                            let (dg, cg) = bus_group(&mut b, kind);
+                            match prev_dg {
+                                None => b.patch(hd, 0, dg),
+                                Some(p) => b.patch(p, 0, dg),
+                            }
+                            prev_dg = Some(dg);
+                            pair[k] = groups.len();
+                            groups.push(Group {
+                                dg,
+                                cg,
+                                record: kind.record() as u64,
+                                last_dl: 0,
+                                records: 0,
+                                bytes: 0,
+                                pending: Vec::new(),
+                            });
+                        }
+                        bus = Some((pair[0], pair[1]));
+                        (pair[0], pair[1])
+                    }
+                };
+                routes.push(Route::Frames { dir, data, remote });
+                continue;
+            }
             let dg = b.block(b"DG", &[0; 4], &[0; 8]);
             match prev_dg {
                 None => b.patch(hd, 0, dg),
@@ -331,9 +589,11 @@ impl Mdf4Log {
                 }
                 prev_cn = Some(cn);
             }
+            routes.push(Route::Signals(groups.len()));
             groups.push(Group {
                 dg,
                 cg,
+                record: u64::from(record),
                 last_dl: 0,
                 records: 0,
                 bytes: 0,
@@ -349,6 +609,7 @@ impl Mdf4Log {
             channels: channels.to_vec(),
             metadata,
             groups,
+            routes,
             pending_bytes: 0,
             last_t: 0.0,
             fsync: options.fsync,
@@ -361,14 +622,33 @@ impl Mdf4Log {
     /// memory until the next flush, or written now past
     /// [`AUTO_FLUSH_BYTES`]).
     pub fn write(&mut self, t: f64, channel: usize, values: &[f64]) -> Result<(), LogError> {
-        check_write(&self.channels, self.last_t, t, channel, values)?;
+        let ch = check_write(&self.channels, self.last_t, t, channel, values)?;
+        let added = match self.routes[channel] {
+            Route::Signals(gi) => {
+                let r = &mut self.groups[gi].pending;
+                r.extend_from_slice(&t.to_le_bytes());
+                for v in values {
+                    r.extend_from_slice(&v.to_le_bytes());
+                }
+                8 * (1 + values.len())
+            }
+            Route::Frames { dir, data, remote } => {
+                let f = FrameValues::parse(values).map_err(|reason| LogError::BadFrame {
+                    topic: ch.topic,
+                    reason,
+                })?;
+                let kind = if f.remote {
+                    BusLayout::Remote
+                } else {
+                    BusLayout::Data
+                };
+                let gi = if f.remote { remote } else { data };
+                f.encode(t, dir, kind, &mut self.groups[gi].pending);
+                kind.record()
+            }
+        };
         self.last_t = t;
-        let r = &mut self.groups[channel].pending;
-        r.extend_from_slice(&t.to_le_bytes());
-        for v in values {
-            r.extend_from_slice(&v.to_le_bytes());
-        }
-        self.pending_bytes += 8 * (1 + values.len());
+        self.pending_bytes += added;
         if self.pending_bytes > AUTO_FLUSH_BYTES {
             self.flush()?;
         }
@@ -405,7 +685,7 @@ impl Mdf4Log {
             if g.pending.is_empty() {
                 continue;
             }
-            let record = 8 * (1 + self.channels[gi].fields.len()) as u64;
+            let record = g.record;
             let added = g.pending.len() as u64;
             let mut b = Blocks::at(self.end);
             let dt = b.block(b"DT", &[], &g.pending);
@@ -1926,6 +2206,81 @@ mod tests {
                 .len(),
             n
         );
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    /// The logger's raw-frame channels are written as ASAM CAN bus
+    /// logging (a data-frame and a remote-frame group, `Dir` from the
+    /// channel) and read back by the bus-logging reader frame for frame;
+    /// the signal groups beside them are unchanged, and a record that is
+    /// no CAN frame is an error naming the channel.
+    #[test]
+    fn frame_channels_are_written_as_can_bus_logging() {
+        use crate::log::candump::Direction;
+        let dir = std::env::temp_dir().join(format!("sbw-mdf4-bus-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("frames.mf4");
+        let mut chans = FRAME_CHANNELS.to_vec();
+        chans.push(Channel::new("/measurement", &["theta_mot", "m_tb"]));
+        let mut log = Mdf4Log::create(&path, &chans, &[]).unwrap();
+        /// (t, channel, id, extended, remote, dlc, bytes)
+        type Row = (f64, usize, u32, bool, bool, u8, &'static [u8]);
+        let frames: [Row; 5] = [
+            (0.001, 1, 0x201, false, false, 8, &[1, 2, 3, 4, 5, 6, 7, 8]),
+            (0.0015, 0, 0x211, false, false, 6, &[9, 8, 7, 6, 5, 4]),
+            (0.002, 1, 0x06E, false, true, 8, &[]),
+            (0.0025, 0, 0x1ABC_DEF0, true, false, 0, &[]),
+            (0.003, 0, 0x7FF, false, false, 1, &[0xFF]),
+        ];
+        for (k, (t, ch, id, ext, rtr, dlc, bytes)) in frames.iter().enumerate() {
+            let mut v = vec![
+                f64::from(*id),
+                f64::from(u8::from(*ext)),
+                f64::from(u8::from(*rtr)),
+                f64::from(*dlc),
+            ];
+            v.extend((0..8).map(|i| f64::from(bytes.get(i).copied().unwrap_or(0))));
+            log.write(*t, *ch, &v).unwrap();
+            log.write(*t, 2, &[k as f64, -(k as f64)]).unwrap();
+            if k == 2 {
+                log.flush().unwrap();
+            }
+        }
+        let mut bad = vec![2048.0, 0.0, 0.0, 8.0];
+        bad.extend([0.0; 8]);
+        let e = log.write(0.004, 0, &bad).unwrap_err().to_string();
+        assert!(e.contains("/can/rx") && e.contains("id 2048"), "{e}");
+        bad[0] = 1.0;
+        bad[3] = 9.0;
+        let e = log.write(0.004, 1, &bad).unwrap_err().to_string();
+        assert!(e.contains("/can/tx") && e.contains("dlc 9"), "{e}");
+        log.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let (sig, back) = read_mdf4_with_frames(&path, &bytes).unwrap();
+        let m = sig.topic("/measurement").unwrap();
+        assert_eq!(m.t.len(), 5);
+        assert_eq!(m.values[1][4], -4.0);
+        assert_eq!(back.len(), frames.len());
+        let start = back[0].entry.time - Duration::from_secs_f64(0.001);
+        for (got, (t, ch, id, ext, rtr, dlc, data)) in back.iter().zip(&frames) {
+            let e = &got.entry;
+            let f = e.frame().expect("a data or remote frame");
+            assert_eq!(f.raw_id(), *id);
+            assert_eq!(f.is_extended(), *ext);
+            assert_eq!(f.is_remote_frame(), *rtr);
+            assert_eq!(f.dlc(), usize::from(*dlc));
+            if !rtr {
+                assert_eq!(f.data(), *data);
+            }
+            let want = if *ch == 0 {
+                Direction::Rx
+            } else {
+                Direction::Tx
+            };
+            assert_eq!(e.direction, Some(want));
+            let dt = (e.time.as_secs_f64() - start.as_secs_f64() - t).abs();
+            assert!(dt < 1e-6, "{dt}");
+        }
         std::fs::remove_file(&path).unwrap();
     }
 }

@@ -134,6 +134,14 @@ pub enum LogError {
     },
     /// Time must be finite, non-negative and non-decreasing.
     BadTime(f64),
+    /// A raw-frame record ([`thread::FRAME_CHANNELS`]) that is not a CAN
+    /// frame (an id beyond 29 bits, a length above 8, a byte above 255).
+    BadFrame {
+        /// The channel's topic.
+        topic: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 impl fmt::Display for LogError {
@@ -162,6 +170,9 @@ impl fmt::Display for LogError {
                 f,
                 "log time {t} s is not finite, non-negative and non-decreasing"
             ),
+            LogError::BadFrame { topic, reason } => {
+                write!(f, "log channel {topic}: not a CAN frame: {reason}")
+            }
         }
     }
 }
