@@ -2,7 +2,9 @@
 """Seed corpus for the cargo-fuzz targets, from inputs the
 repository already holds: the cantools/E2E vectors of
 crates/sbw-can/tests/data/can_vectors.json (frames every decoder accepts)
-and the parameter files of the built-in presets (`sbw params show`). The
+and the parameter files of the built-in presets (`sbw params show`),
+short MDF4 logs of `sbw simulate` and `sbw run` (signals and CAN bus
+logging) and sbw's DBC files. The
 candump target takes text: `candump -L` logs of those frames and single
 lines of every form the parser accepts or refuses.
 
@@ -135,6 +137,21 @@ def main() -> None:
                                 "--excitation", "sine", "--duration", "0.05", "--out", str(out)],
                                check=True, capture_output=True)
                 put("log_reader", out.read_bytes())
+            # MDF4: signals (simulate) and CAN bus logging beside signals
+            # (a short `sbw run` on the virtual bus: data and remote frames).
+            out = pathlib.Path(tmp) / "seed.mf4"
+            subprocess.run([a.sbw, "simulate", "--controller", "torque", "--config", "rigid",
+                            "--excitation", "sine", "--duration", "0.02", "--out", str(out)],
+                           check=True, capture_output=True)
+            put("mdf4", out.read_bytes())
+            for motor in ["sensowheel", "odrive"]:
+                out = pathlib.Path(tmp) / f"run-{motor}.mf4"
+                subprocess.run([a.sbw, "run", "--bus", "virtual", "--motor", motor, "--duration", "0.01",
+                                "--out", str(out)], check=True, capture_output=True)
+                put("mdf4", out.read_bytes())
+        # DBC: sbw's three files, as the reader's seeds.
+        for dbc in sorted((ROOT / "crates/sbw-can/dbc").glob("*.dbc")):
+            put("dbc", dbc.read_bytes())
         for preset in ["start", "chugh2018"]:
             text = subprocess.run([a.sbw, "params", "show", "--preset", preset],
                                   check=True, capture_output=True).stdout

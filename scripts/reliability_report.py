@@ -35,6 +35,8 @@ FUZZ_TARGETS = {
                "`sbw replay` decoding of its frames",
     "params_toml": "parameter-file loader (valid; TOML round trip)",
     "log_reader": "log reader of `sbw identify` (MCAP bytes, CSV text)",
+    "mdf4": "MDF4 reader of `sbw identify` / `sbw replay` (signals and CAN bus logging)",
+    "dbc": "DBC reader (`--dbc`) and the decoding of a frame by every message it accepts",
 }
 
 

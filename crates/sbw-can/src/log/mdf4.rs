@@ -1464,8 +1464,13 @@ pub fn read_mdf4_with_frames(
         let rec_id = dg.data.first().copied().unwrap_or(0);
         let cg_at = dg.links.get(1).copied().unwrap_or(0);
         if cg_at == 0 {
-            dg_at = dg.links[0];
+            // A data group without channel groups, possibly without links
+            // at all (fuzz find: `dg.links[0]` of a link-less DG panicked).
+            dg_at = dg.links.first().copied().unwrap_or(0);
             gi += 1;
+            if gi > 100_000 {
+                return Err(r.err("a data-group chain that loops".into()));
+            }
             continue;
         }
         let cg = r.expect(cg_at, b"CG", &what)?;
@@ -2282,5 +2287,35 @@ mod tests {
             assert!(dt < 1e-6, "{dt}");
         }
         std::fs::remove_file(&path).unwrap();
+    }
+
+    /// Fuzz find (`fuzz/fuzz_targets/mdf4.rs`, 23 077 runs): a data group
+    /// with no links at all (so no channel group) made the reader index
+    /// its first link and panic. Now it ends the chain; a chain of empty
+    /// groups that loops is an error.
+    #[test]
+    fn a_data_group_without_links_is_not_a_panic() {
+        let path = Path::new("fuzz.mf4");
+        let mut b = Blocks::at(0);
+        b.buf.extend_from_slice(b"MDF     4.10    sbw     ");
+        b.buf.extend_from_slice(&[0; 4]);
+        b.buf.extend_from_slice(&410u16.to_le_bytes());
+        b.buf.resize(64, 0);
+        let hd = b.block(b"HD", &[0; 6], &[0; 32]);
+        let dg = b.block(b"DG", &[], &[0; 8]);
+        b.patch(hd, 0, dg);
+        let (log, frames) = read_mdf4_with_frames(path, &b.buf).unwrap();
+        assert!(log.topics.is_empty() && frames.is_empty());
+        // A DG whose next link is itself, with no channel group: a loop.
+        let mut b2 = Blocks::at(0);
+        b2.buf.extend_from_slice(&b.buf[..64]);
+        let hd = b2.block(b"HD", &[0; 6], &[0; 32]);
+        let dg = b2.block(b"DG", &[0, 0, 0, 0], &[0; 8]);
+        b2.patch(hd, 0, dg);
+        b2.patch(dg, 0, dg);
+        let e = read_mdf4_with_frames(path, &b2.buf)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("loops"), "{e}");
     }
 }
