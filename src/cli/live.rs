@@ -79,6 +79,16 @@ impl Live {
     pub fn stop(self) {
         let _ = self.server.stop();
     }
+
+    /// Print what was published and stop the server (the end of a run).
+    pub fn report_and_stop(self) {
+        println!(
+            "live: {} messages published on ws://{} (ring drops are in the log line above; the SDK does not report its per-client queue drops)",
+            self.published(),
+            self.addr
+        );
+        self.stop();
+    }
 }
 
 /// Start the server on `addr` (`HOST:PORT`) with the frame channels and

@@ -942,12 +942,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     }
     #[cfg(feature = "live")]
     if let Some((live, _)) = live {
-        println!(
-            "live: {} messages published on ws://{} (ring drops are in the log line above; the SDK does not report its per-client queue drops)",
-            live.published(),
-            live.addr
-        );
-        live.stop();
+        live.report_and_stop();
     }
     Ok(())
 }

@@ -425,12 +425,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Error> {
         }
         #[cfg(feature = "live")]
         if let Some((live, _)) = live {
-            println!(
-                "live: {} messages published on ws://{} (ring drops are in the log line above; the SDK does not report its per-client queue drops)",
-                live.published(),
-                live.addr
-            );
-            live.stop();
+            live.report_and_stop();
         }
         #[cfg(not(feature = "live"))]
         let _ = live;

@@ -5,11 +5,32 @@
 //! [`super::bus_signals`]); the logger's raw frames are written as CAN bus
 //! logging too.
 //!
-//! Why not a crate: `mdf4-rs` and `mf4-rs` were looked at on crates.io;
-//! neither could be checked here against asammdf in the time available,
-//! and the subset sbw needs is small and fully specified by ASAM MDF 4.1.
-//! `asammdf` (pinned in `scripts/requirements-test.txt`) is the reference
-//! the tests check both directions against.
+//! Why not a crate: `mdf4-rs` 0.6.0 (the newest on crates.io, 2026-12;
+//! it declares Rust 1.97) was evaluated against asammdf 8.8.28 on the
+//! files sbw must handle, in a scratch build not kept in this repository:
+//!
+//! - **signals:** float64 groups with units and linear conversions read
+//!   right (sbw's `simulate` log: 22 of 22 channels equal to asammdf's); its
+//!   main read path refuses compressed (`DZ`) data and MDF 4.00, and a
+//!   linear conversion it *writes* is dropped by asammdf (its `CC` block
+//!   lacks the physical-range fields);
+//! - **CAN bus logging:** the `CAN_DataFrame` structure's members are
+//!   never exposed (the composition link is not followed), and its frame
+//!   reader refuses asammdf's, python-can's and sbw's files ("No raw CAN
+//!   channel groups found"); its CAN writer's layout is read as 0 messages
+//!   by python-can, and frames written before a flush were lost;
+//! - **crash safety:** records flushed but not finished read as none
+//!   (length and cycle count are set at the end), and records of two
+//!   groups written alternately (as the logger does) gave a corrupt file
+//!   without an error;
+//! - **damaged input:** 167–186 of 200 truncations of sbw's logs panicked
+//!   (unchecked slicing), and lengths from the file drove allocations of up
+//!   to 7·10¹⁸ bytes (an abort `catch_unwind` cannot stop).
+//!
+//! The subset sbw needs is small and fully specified by ASAM MDF 4.1, so
+//! this module implements it; `asammdf` (pinned in
+//! `scripts/requirements-test.txt`) and python-can are the references the
+//! tests check both directions against.
 //!
 //! | block | what this module writes / reads |
 //! |---|---|
@@ -1780,9 +1801,15 @@ pub fn resolve_sbw_signals(log: &mut LogData, map: Option<&ChannelMap>) -> Resul
 mod tests {
     use super::*;
 
-    fn sample_file(name: &str) -> (PathBuf, Vec<u8>) {
-        let dir = std::env::temp_dir().join(format!("sbw-mdf4-unit-{}", std::process::id()));
+    /// A folder of this test process for the files of test `tag`.
+    fn temp_dir(tag: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("sbw-mdf4-{tag}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn sample_file(name: &str) -> (PathBuf, Vec<u8>) {
+        let dir = temp_dir("unit");
         let path = dir.join(name);
         const CH: [Channel; 2] = [
             Channel::new("/measurement", &["theta_mot", "m_tb"]),
@@ -2100,8 +2127,7 @@ mod tests {
     /// not yet raised (a crash inside a flush) read as the previous flush.
     #[test]
     fn every_flush_leaves_a_complete_file() {
-        let dir = std::env::temp_dir().join(format!("sbw-mdf4-flush-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = temp_dir("flush");
         let path = dir.join("flushed.mf4");
         const CH: [Channel; 2] = [
             Channel::new("/measurement", &["theta_mot", "m_tb"]),
@@ -2186,8 +2212,7 @@ mod tests {
     /// Pending records past AUTO_FLUSH_BYTES reach the file without a flush.
     #[test]
     fn large_runs_flush_themselves() {
-        let dir = std::env::temp_dir().join(format!("sbw-mdf4-auto-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = temp_dir("auto");
         let path = dir.join("auto.mf4");
         const CH: [Channel; 1] = [Channel::new("/measurement", &["theta_mot", "m_tb"])];
         let mut log = Mdf4Log::create(&path, &CH, &[]).unwrap();
@@ -2222,8 +2247,7 @@ mod tests {
     #[test]
     fn frame_channels_are_written_as_can_bus_logging() {
         use crate::log::candump::Direction;
-        let dir = std::env::temp_dir().join(format!("sbw-mdf4-bus-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = temp_dir("bus");
         let path = dir.join("frames.mf4");
         let mut chans = FRAME_CHANNELS.to_vec();
         chans.push(Channel::new("/measurement", &["theta_mot", "m_tb"]));
