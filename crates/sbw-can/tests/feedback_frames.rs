@@ -15,12 +15,14 @@
 
 use sbw_can::bus::{CanBus, VirtualBus};
 use sbw_can::clock::SimClock;
-use sbw_can::codec::sensowheel::Feedback as FeedbackFrame;
+use sbw_can::codec::sensowheel::{DriveState, ErrorFlags, Feedback as FeedbackFrame, Mode, Status};
 use sbw_can::codec::torque_sensor::TorqueSensorConfig;
 use sbw_can::driver::{MotorDriver, SensoWheel, SensoWheelConfig};
 use sbw_can::hil::{HilBus, PlantSim, PlantStart, VirtualDrive, VirtualSensoWheel};
 use sbw_can::session::Session;
+use sbw_can::status::DriveFault;
 use sbw_can::supervisor::{SafeState, SupervisorConfig, TripReason};
+use sbw_can::CanFrame;
 use sbw_core::control::{Haptic, Kind, Limits};
 use sbw_core::excitation::Excitation;
 use sbw_core::params::Params;
@@ -33,6 +35,24 @@ const STALE: f64 = 4.0 * core::f64::consts::PI;
 /// Run 300 healthy periods, then inject `frames(last θ_mot)` from another
 /// node and run one more period; the state and fault after it.
 fn inject(frames: impl Fn(f64) -> Vec<f64>) -> (SafeState, Option<TripReason>) {
+    inject_frames(|theta| {
+        frames(theta)
+            .into_iter()
+            .map(|position| {
+                FeedbackFrame {
+                    position,
+                    rate: 0.0,
+                    torque: 0.0,
+                }
+                .encode()
+                .unwrap()
+            })
+            .collect()
+    })
+}
+
+/// [`inject`] with any frames.
+fn inject_frames(frames: impl Fn(f64) -> Vec<CanFrame>) -> (SafeState, Option<TripReason>) {
     let p = Params::rig();
     let opts = Options::default();
     let ex = Excitation::Sine {
@@ -61,13 +81,8 @@ fn inject(frames: impl Fn(f64) -> Vec<f64>) -> (SafeState, Option<TripReason>) {
     clock.advance_to(t);
     // The rig runs this period, and the wheel answers, when the host
     // first reads the bus: the wheel's good answer follows these.
-    for theta in frames(last.theta_mot) {
-        let f = FeedbackFrame {
-            position: theta,
-            rate: 0.0,
-            torque: 0.0,
-        };
-        intruder.send(&f.encode().unwrap()).unwrap();
+    for f in frames(last.theta_mot) {
+        intruder.send(&f).unwrap();
     }
     let r = s.tick(t);
     (r.state, r.fault.map(|f| f.reason))
@@ -96,4 +111,32 @@ fn plausible_extra_frames_do_not_trip() {
     let (state, fault) = inject(|theta| vec![theta, theta]);
     assert_eq!(fault, None);
     assert_eq!(state, SafeState::Running);
+}
+
+/// The SocketCAN VM step's `wrong-dlc-211` case, as it failed once in CI:
+/// a 2-byte 0x211 from another node, then a good 0x210 status frame in
+/// the same period. The status used to overwrite the driver's `BadFrame`
+/// report before the supervisor saw it (no fault); the bad frame must
+/// trip.
+#[test]
+fn a_bad_frame_followed_by_a_good_status_trips() {
+    let (state, fault) = inject_frames(|_| {
+        let status = Status {
+            state: DriveState::On,
+            mode: Mode::Normal,
+            can_watchdog_off: false,
+            errors: ErrorFlags::NONE,
+        };
+        vec![
+            CanFrame::standard(0x211, &[1, 2]).unwrap(),
+            status.encode().unwrap(),
+        ]
+    });
+    assert!(
+        matches!(
+            fault,
+            Some(TripReason::Drive(DriveFault::BadFrame { id: 0x211, .. }))
+        ),
+        "{state:?} {fault:?}"
+    );
 }

@@ -355,6 +355,12 @@ impl Tracked {
     pub(crate) fn report(&mut self, state: PowerState, fault: Option<DriveFault>, now: Duration) {
         let fault = if fault.is_some() {
             fault
+        } else if let Some(bad @ DriveFault::BadFrame { .. }) = self.status.fault {
+            // A bad frame stays reported until bring-up or enable clears
+            // it: a good status frame later in the same period must not
+            // hide it from the supervisor (the SocketCAN VM step found a
+            // 2-byte 0x211 overwritten so by the next 0x210).
+            Some(bad)
         } else if self.phase == Phase::Enabled && state != PowerState::On {
             Some(DriveFault::LeftOn { now: state })
         } else {
